@@ -1,0 +1,85 @@
+"""Electro-mechanical drive model: gearbox, motor current, voltage and electric power.
+
+One function per equation; every function is a compiled scalar kernel that the
+energy kernel calls for each joint and time sample (and that Python can call
+with scalars).  Units are SI: torque [N m], speed [rad/s], current [A],
+voltage [V], power [W].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._jit import kernel
+
+
+@dataclass(frozen=True)
+class DriveArrays:
+    """Per-joint drive constants, each an array of shape (n_joints,).
+
+    Attributes
+    ----------
+    K_r : reduction ratio, motor speed / joint speed [-] (or [rad/m] for a screw).
+    eta_r : gearbox efficiency [-], 1 for an ideal gearbox.
+    K_t : motor torque constant [N m/A].
+    K_e : back-emf constant used in the voltage equation [V s/rad].
+    R : winding resistance [Ohm].
+    eta_d : driver efficiency [-].
+    regen_factor : what multiplies a negative (braking) terminal power to give
+        the power returned to the supply: ``eta_d`` for a lossy driver,
+        ``1/eta_d`` for the Par4 paper's Eq. 18 read literally.
+    """
+
+    K_r: np.ndarray
+    eta_r: np.ndarray
+    K_t: np.ndarray
+    K_e: np.ndarray
+    R: np.ndarray
+    eta_d: np.ndarray
+    regen_factor: np.ndarray
+
+    @classmethod
+    def uniform(cls, n_joints: int, **values: float) -> DriveArrays:
+        """The same constants on every joint."""
+        return cls(**{k: np.full(n_joints, float(v)) for k, v in values.items()})
+
+
+@kernel
+def motor_torque(tau: float, qd: float, K_r: float, eta_r: float) -> float:
+    """Motor-shaft torque [N m] for joint torque ``tau`` at joint speed ``qd``.
+
+    Par4 paper, Eq. 16 (left): tau_m = tau / K_r.  With a lossy gearbox
+    (efficiency eta_r < 1) the motor supplies tau / (K_r eta_r) while it drives
+    the load (tau * qd >= 0) and tau * eta_r / K_r while the load drives it back.
+    """
+    if tau * qd >= 0.0:
+        return tau / (K_r * eta_r)
+    return tau * eta_r / K_r
+
+
+@kernel
+def motor_current(tau_m: float, K_t: float) -> float:
+    """Motor current [A]: Par4 paper, Eq. 16, tau_m = K_t i."""
+    return tau_m / K_t
+
+
+@kernel
+def motor_voltage(i: float, qd_m: float, R: float, K_e: float) -> float:
+    """Motor voltage [V]: Par4 paper, Eq. 17, v = R i + K_e qd_m."""
+    return R * i + K_e * qd_m
+
+
+@kernel
+def electric_power(v: float, i: float, eta_d: float, regen_factor: float) -> float:
+    """Electric power drawn by one actuator [W]: Par4 paper, Eq. 18, P_e = v i / eta_d.
+
+    A negative (braking) terminal power ``v i`` is multiplied by
+    ``regen_factor`` instead (``eta_d``: the driver loses energy both ways;
+    ``1/eta_d``: Eq. 18 taken literally for both signs).
+    """
+    p = v * i
+    if p >= 0.0:
+        return p / eta_d
+    return p * regen_factor

@@ -1,0 +1,129 @@
+"""From joint torques and speeds to electric power and energy, with a breakdown.
+
+Per-sample power terms (:func:`sample_power`), the split into consumed and
+recovered power (Eq. 19), the time integral (Eq. 20) and the energy the drives
+draw under each regeneration mode.  The compiled pipeline
+(:mod:`taskenergy.pipeline`) calls these for every joint and time sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._jit import kernel
+from .drives import electric_power, motor_current, motor_torque, motor_voltage
+
+#: Names of the energy breakdown terms [J]; they add up to the drawn energy.
+BREAKDOWN_TERMS = (
+    "copper",
+    "friction",
+    "gravity",
+    "kinetic",
+    "gearbox",
+    "driver",
+    "emf_mismatch",
+    "dumped",
+)
+
+BREAKDOWN_DOC = {
+    "copper": "Joule loss R i^2 in the windings",
+    "friction": "work of Coulomb and viscous friction",
+    "gravity": "work against gravity (potential-energy change)",
+    "kinetic": "kinetic-energy change (zero rest to rest, up to the time grid)",
+    "gearbox": "gearbox loss",
+    "driver": "driver (inverter) loss",
+    "emf_mismatch": "energy created by a back-emf constant that differs from K_t "
+    "(nonzero only in the 'printed' variants)",
+    "dumped": "braking energy not recovered (burnt in the braking resistor)",
+}
+
+REGENERATION_MODES = ("none", "per_axis", "shared_bus")
+
+
+@kernel
+def split_power(P: float) -> tuple[float, float]:
+    """Consumed and recovered power [W]: Par4 paper, Eq. 19, P_e = P_c - P_r."""
+    if P >= 0.0:
+        return P, 0.0
+    return 0.0, -P
+
+
+@kernel
+def sample_power(qd, tau, K_r, eta_r, K_t, K_e, R, eta_d, regen):
+    """Drive chain of one joint at one sample (Par4 paper, Eqs. 16-18).
+
+    Parameters: joint speed ``qd`` [rad/s], joint torque ``tau`` [N m] and the
+    joint's drive constants (see :class:`taskenergy.drives.DriveArrays`).
+
+    Returns
+    -------
+    (P_e [W], i [A], copper loss R i^2 [W], motor shaft power tau_m qd_m [W],
+    terminal power v i [W]).
+    """
+    qd_m = K_r * qd
+    tau_m = motor_torque(tau, qd, K_r, eta_r)
+    i = motor_current(tau_m, K_t)
+    v = motor_voltage(i, qd_m, R, K_e)
+    return electric_power(v, i, eta_d, regen), i, R * i * i, tau_m * qd_m, v * i
+
+
+def trapezoid_weights(t: np.ndarray) -> np.ndarray:
+    """Quadrature weights [s] of the trapezoidal rule on the time grid ``t`` (n,).
+
+    The integrals of Par4 paper, Eq. 20 are ``E = sum_k w_k P(t_k)``.
+    """
+    dt = np.diff(t)
+    w = np.zeros_like(t)
+    w[:-1] += dt / 2
+    w[1:] += dt / 2
+    return w
+
+
+@dataclass
+class EnergyArrays:
+    """Per-trajectory energies of n placements (Par4 paper, Eq. 20).
+
+    E_c, E_e, E_r : (n, n_joints) [J] consumed, net and recovered energy per
+        motor (Eq. 20 before the sum over motors).
+    E_bus_c, E_bus_r : (n,) [J] energy drawn from / returned to a DC bus shared
+        by all drives (motor powers summed before clipping).
+    breakdown : dict of (n,) [J], keys :data:`BREAKDOWN_TERMS` but ``dumped``
+        (which depends on the regeneration mode, see :meth:`dumped`).
+    peak_torque : (n, n_joints) [N m] max |tau|; peak_current : (n, n_joints) [A].
+    feasible : (n,) bool; infeasible rows are NaN.
+    """
+
+    E_c: np.ndarray
+    E_e: np.ndarray
+    E_r: np.ndarray
+    E_bus_c: np.ndarray
+    E_bus_r: np.ndarray
+    breakdown: dict[str, np.ndarray]
+    peak_torque: np.ndarray
+    peak_current: np.ndarray
+    feasible: np.ndarray
+
+    def drawn(self, regeneration: str) -> np.ndarray:
+        """The energy the drives draw [J], shape (n,), under a regeneration mode.
+
+        ``none``: only consumed power counts (Par4 paper, Eqs. 19-20), E_c;
+        ``per_axis``: each drive returns its braking power, E_e;
+        ``shared_bus``: the motors' powers are summed before clipping.
+        """
+        if regeneration == "none":
+            return self.E_c.sum(axis=1)
+        if regeneration == "per_axis":
+            return self.E_e.sum(axis=1)
+        if regeneration == "shared_bus":
+            return self.E_bus_c
+        raise ValueError(f"regeneration must be one of {REGENERATION_MODES}, not {regeneration!r}")
+
+    def dumped(self, regeneration: str) -> np.ndarray:
+        """Braking energy [J], shape (n,), that the regeneration mode throws away."""
+        return self.drawn(regeneration) - self.E_e.sum(axis=1)
+
+    def breakdown_of(self, regeneration: str) -> dict[str, np.ndarray]:
+        """All :data:`BREAKDOWN_TERMS` [J], each (n,); they sum to :meth:`drawn`."""
+        return {**self.breakdown, "dumped": self.dumped(regeneration)}

@@ -1,0 +1,94 @@
+"""Rest-to-rest motion laws: normalised path coordinate s(t) in [0, 1].
+
+A law gives s, ds/dt and d2s/dt2 on a time grid; a task turns them into a
+path (a straight line in operational space here).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import describe_validation_error
+
+
+class MotionLaw(BaseModel):
+    """A rest-to-rest time law.
+
+    Attributes
+    ----------
+    kind : "trapezoidal" — trapezoidal speed profile (Par4 paper, Section 4).
+    T : total time [s], > 0.
+    accel_fraction : t1 / T, the acceleration time as a fraction of T, in (0, 1).
+    decel_fraction : t3 / T, the deceleration time as a fraction of T, in (0, 1);
+        t1 + t3 <= T.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kind: Literal["trapezoidal"] = "trapezoidal"
+    T: float = Field(0.150, gt=0, description="execution time [s]")
+    accel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t1/T")
+    decel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t3/T")
+
+    @model_validator(mode="after")
+    def _phases_fit(self) -> MotionLaw:
+        if self.accel_fraction + self.decel_fraction > 1 + 1e-12:
+            raise ValueError(
+                f"accel_fraction + decel_fraction = "
+                f"{self.accel_fraction + self.decel_fraction:.4g} must be <= 1 (t1 + t3 <= T)"
+            )
+        return self
+
+    @classmethod
+    def build(cls, **values: object) -> MotionLaw:
+        """Validated constructor that raises an ``InputError`` naming the field."""
+        try:
+            return cls(**values)
+        except ValidationError as exc:
+            raise describe_validation_error(exc, "motion") from None
+
+    def time_grid(self, n_samples: int) -> np.ndarray:
+        """Uniform time samples [s], shape (n_samples,), from 0 to T inclusive."""
+        return np.linspace(0.0, self.T, n_samples)
+
+    def profile(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s [-], ds/dt [1/s], d2s/dt2 [1/s^2] at times ``t`` (n,)."""
+        return trapezoidal_profile(
+            t, self.T, self.accel_fraction * self.T, self.decel_fraction * self.T
+        )
+
+
+def trapezoidal_profile(
+    t: np.ndarray, T: float, t1: float, t3: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Trapezoidal speed law (Par4 paper, Section 4), normalised to s(0)=0, s(T)=1.
+
+    Constant acceleration for ``t1``, cruise, constant deceleration for ``t3``;
+    the cruise speed is ``1 / (T - (t1 + t3) / 2)``.  At the phase boundaries
+    the acceleration takes the value of the phase that starts there.
+
+    Parameters
+    ----------
+    t : array, shape (n,) [s]; T, t1, t3 : [s], t1 + t3 <= T.
+
+    Returns
+    -------
+    s, sd, sdd : arrays, shape (n,) [-, 1/s, 1/s^2].
+    """
+    t = np.clip(np.asarray(t, dtype=float), 0.0, T)
+    v = 1.0 / (T - 0.5 * (t1 + t3))
+    a1, a3 = v / t1, v / t3
+    t2 = T - t3
+    acc = t < t1
+    dec = t >= t2
+    cruise = ~(acc | dec)
+    s = np.where(acc, 0.5 * a1 * t**2, 0.0)
+    s = np.where(cruise, 0.5 * a1 * t1**2 + v * (t - t1), s)
+    s = np.where(dec, 1.0 - 0.5 * a3 * (T - t) ** 2, s)
+    sd = np.where(acc, a1 * t, np.where(dec, a3 * (T - t), v))
+    sdd = np.where(acc, a1, np.where(dec, -a3, 0.0))
+    sdd = np.where(t >= T, 0.0, sdd)
+    return s, sd, sdd

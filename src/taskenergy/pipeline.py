@@ -1,0 +1,139 @@
+"""The compiled pipeline: placement -> path -> robot dynamics -> drives -> energy.
+
+One fused kernel walks a batch of placed tasks and, inside, their time
+samples: it builds the straight-line operational trajectory from the
+normalised motion law, calls the robot's compiled
+:func:`~taskenergy.robots.base.operational_sample`, runs each joint's drive
+chain (:func:`~taskenergy.energy.sample_power`) and integrates with the
+trapezoidal rule.  Nothing of size (placements x samples) is ever allocated
+unless per-sample histories are asked for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._jit import kernel
+from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power, trapezoid_weights
+from .robots.base import WORK_ROWS, RobotModel, operational_trajectory
+from .tasks import SegmentTask, segment_endpoints
+
+N_PARTS = len(BREAKDOWN_TERMS) - 1
+
+
+@kernel
+def _pipeline_kernel(
+    robot, A, B, s, sd, sdd, w, K_r, eta_r, K_t, K_e, R, eta_d, regen,
+    E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, ok, hist,
+):  # fmt: skip
+    n_p, n_j, n_t = A.shape[0], E_c.shape[1], s.shape[0]
+    store = hist.shape[0] > 0
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    path = np.zeros((3, n_t, 3))  # position, velocity, acceleration
+    b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
+    for a in range(n_p):
+        for c in range(3):
+            dc = B[a, c] - A[a, c]
+            for k in range(n_t):
+                path[0, k, c] = A[a, c] + s[k] * dc
+                path[1, k, c] = sd[k] * dc
+                path[2, k, c] = sdd[k] * dc
+        ok[a] = operational_trajectory(robot, path[0], path[1], path[2], work, b, store)
+        if not ok[a]:
+            E_c[a], E_e[a], E_r[a], E_bus[a], parts[a] = np.nan, np.nan, np.nan, np.nan, np.nan
+            peak_tau[a], peak_i[a] = np.nan, np.nan
+            if store:
+                hist[a] = np.nan
+            continue
+        bus_c = bus_r = cu = fr = gr = kin = gear = drv = emf = 0.0
+        for k in range(n_t):
+            wk = w[k]
+            bus = 0.0
+            for j in range(n_j):
+                qd_j, tau_j, tau_g, tau_f = b[1, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
+                P, i, copper, shaft, vi = sample_power(
+                    qd_j, tau_j, K_r[j], eta_r[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
+                )
+                P_c, P_r = split_power(P)
+                E_c[a, j] += wk * P_c
+                E_r[a, j] += wk * P_r
+                E_e[a, j] += wk * P
+                bus += P
+                cu += wk * copper
+                fr += wk * tau_f * qd_j
+                gr += wk * tau_g * qd_j
+                kin += wk * (tau_j - tau_g - tau_f) * qd_j
+                gear += wk * (shaft - tau_j * qd_j)
+                drv += wk * (P - vi)
+                emf += wk * (vi - copper - shaft)
+                peak_tau[a, j] = max(peak_tau[a, j], abs(tau_j))
+                peak_i[a, j] = max(peak_i[a, j], abs(i))
+                if store:
+                    hist[a, k, 0, j] = b[0, j, k]
+                    hist[a, k, 1, j] = qd_j
+                    hist[a, k, 2, j] = b[2, j, k]
+                    hist[a, k, 3, j] = tau_j
+                    hist[a, k, 4, j] = i
+                    hist[a, k, 5, j] = P
+            bus_c += wk * max(bus, 0.0)
+            bus_r += wk * max(-bus, 0.0)
+        E_bus[a, 0], E_bus[a, 1] = bus_c, bus_r
+        parts[a, 0], parts[a, 1], parts[a, 2], parts[a, 3] = cu, fr, gr, kin
+        parts[a, 4], parts[a, 5], parts[a, 6] = gear, drv, emf
+
+
+#: Names of the per-sample histories, in the order of the ``hist`` axis.
+HISTORY = ("q", "qd", "qdd", "tau", "current", "power")
+
+
+@dataclass
+class PipelineResult:
+    """Energies of n placed tasks and, if asked for, their time histories.
+
+    energy : :class:`~taskenergy.energy.EnergyArrays`;
+    history : dict name -> array (n, n_samples, n_joints) for the names in
+        :data:`HISTORY` [rad, rad/s, rad/s^2, N m, A, W], or empty;
+    A, B : (n, 3) [m] start and end points.
+    """
+
+    energy: EnergyArrays
+    history: dict[str, np.ndarray]
+    A: np.ndarray
+    B: np.ndarray
+
+
+def run_pipeline(
+    robot: RobotModel,
+    task: SegmentTask,
+    d: np.ndarray,
+    phi: np.ndarray,
+    theta: np.ndarray,
+    z: np.ndarray,
+    history: bool = False,
+) -> PipelineResult:
+    """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,)."""
+    A, B = segment_endpoints(d, phi, theta, z, task.L)
+    t = task.time_grid()
+    s, sd, sdd = task.law.profile(t)
+    n, n_j = A.shape[0], robot.n_joints
+    E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))
+    E_bus = np.zeros((n, 2))
+    parts = np.zeros((n, N_PARTS))
+    peak_tau, peak_i = np.zeros((n, n_j)), np.zeros((n, n_j))
+    ok = np.zeros(n, dtype=np.bool_)
+    hist = np.zeros((n, t.size, len(HISTORY), n_j) if history else (0, 0, 0, 0))
+    dr = robot.drive()
+    _pipeline_kernel(
+        robot.kernel_params(), A, B, s, sd, sdd, trapezoid_weights(t),
+        dr.K_r, dr.eta_r, dr.K_t, dr.K_e, dr.R, dr.eta_d, dr.regen_factor,
+        E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, ok, hist,
+    )  # fmt: skip
+    energy = EnergyArrays(
+        E_c, E_e, E_r, E_bus[:, 0], E_bus[:, 1],
+        {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])},
+        peak_tau, peak_i, ok,
+    )  # fmt: skip
+    hists = {name: hist[:, :, m, :] for m, name in enumerate(HISTORY)} if history else {}
+    return PipelineResult(energy, hists, A, B)

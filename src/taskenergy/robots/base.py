@@ -1,0 +1,256 @@
+"""The one interface every robot model implements.
+
+A robot plugs into taskenergy by subclassing :class:`RobotModel` and
+implementing its abstract methods; the task, motion-law, drive, energy, sweep,
+plotting and CLI code never look inside a robot.  Parameters are frozen
+pydantic models loaded once from a TOML file shipped in ``robots/data`` and
+handed to the compiled kernels as plain floats and arrays.
+
+Array conventions (batch first): positions ``p`` have shape ``(..., 3)`` [m]
+in the robot base frame (z up); joint arrays have shape ``(..., n_joints)``
+[rad or m]; trajectories have shape ``(n_placements, n_samples, ...)``.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any, ClassVar, Literal, Self, TypeVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from .._jit import kernel
+from ..drives import DriveArrays
+from ..errors import InputError, describe_validation_error
+
+Regeneration = Literal["none", "per_axis", "shared_bus"]
+
+
+class Parameters(BaseModel):
+    """Base of every robot's parameter set: frozen, no unknown fields.
+
+    Each field carries ``json_schema_extra={"symbol": ..., "unit": ...}`` with
+    the paper's symbol and SI unit, used by ``taskenergy show``.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    regeneration: Regeneration = "none"
+
+    def table(self) -> list[dict[str, Any]]:
+        """Every parameter as ``{name, symbol, value, unit, description}``."""
+        rows = []
+        for name, field in type(self).model_fields.items():
+            extra = field.json_schema_extra or {}
+            rows.append(
+                {
+                    "name": name,
+                    "symbol": extra.get("symbol", name),
+                    "value": getattr(self, name),
+                    "unit": extra.get("unit", "-"),
+                    "description": field.description or "",
+                }
+            )
+        return rows
+
+
+P = TypeVar("P", bound=Parameters)
+
+
+@dataclass(frozen=True)
+class ModelFile:
+    """The content of one robot parameter file ``robots/data/<name>.toml``."""
+
+    name: str
+    title: str
+    source: str
+    parameters: dict[str, Any]
+    variants: dict[str, dict[str, Any]]
+
+    @classmethod
+    def load(cls, name: str) -> ModelFile:
+        text = resources.files("taskenergy.robots").joinpath(f"data/{name}.toml").read_text()
+        raw = tomllib.loads(text)
+        return cls(
+            name=raw["model"]["name"],
+            title=raw["model"]["title"],
+            source=raw["model"]["source"],
+            parameters=raw["parameters"],
+            variants=raw.get("variants", {}),
+        )
+
+
+def build_parameters(
+    cls: type[P],
+    file: ModelFile,
+    variant: str | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> P:
+    """Validate the parameter file, a named variant and user overrides into ``cls``.
+
+    Later sources win: file < variant < overrides.  Any bad or unknown value
+    raises :class:`InputError` naming the field and the rule it broke.
+    """
+    values = dict(file.parameters)
+    if variant is not None:
+        if variant not in file.variants:
+            raise InputError(
+                f"unknown variant {variant!r} of robot {file.name!r}; "
+                f"allowed: {sorted(file.variants)}"
+            )
+        values.update({k: v for k, v in file.variants[variant].items() if k != "description"})
+    values.update(overrides or {})
+    try:
+        return cls(**values)
+    except ValidationError as exc:
+        raise describe_validation_error(exc, file.name) from None
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """Joint-space motion and torques of a batch of trajectories.
+
+    Attributes
+    ----------
+    q, qd, qdd : array, shape (n_placements, n_samples, n_joints) [rad, rad/s, rad/s^2]
+    tau : array, same shape [N m] — total joint torque (or force [N]).
+    tau_gravity, tau_friction : array, same shape — the gravity and friction
+        parts of ``tau`` (the rest is inertial), used for the energy breakdown.
+    feasible : bool array, shape (n_placements,) — every sample reachable and
+        away from singularities; infeasible rows are NaN.
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    tau_gravity: np.ndarray
+    tau_friction: np.ndarray
+    feasible: np.ndarray
+
+
+def operational_trajectory(robot, p, pd, pdd, work, out, full):
+    """Inverse kinematics and dynamics along one operational-space trajectory (the robot hook).
+
+    Each robot registers a compiled implementation with
+    ``numba.extending.overload(operational_trajectory)`` for its own
+    ``kernel_params()`` NamedTuple type; the compiled pipeline calls it once
+    per placed task.
+
+    Parameters
+    ----------
+    robot : the robot's kernel NamedTuple.
+    p, pd, pdd : float arrays (n_samples, 3), end-effector position [m],
+        velocity [m/s] and acceleration [m/s^2] in the base frame.
+    work : float array (WORK_ROWS, n_samples), scratch space the robot may use.
+    out : float array (6, n_joints, n_samples), written: joint position,
+        speed, acceleration, torque, and the torque's gravity and friction parts.
+    full : bool; when False the robot may skip what the energy does not need
+        (joint positions and accelerations, rows 0 and 2).
+
+    Returns
+    -------
+    bool : False when any sample is unreachable or singular (``out`` undefined).
+    """
+    raise NotImplementedError("called outside compiled code")
+
+
+#: Rows of the per-trajectory scratch buffer handed to a robot.
+WORK_ROWS = 48
+
+
+@kernel
+def _batch_operational(robot, p, pd, pdd, out, ok):
+    n_p, n_t, _ = p.shape
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    for a in range(n_p):
+        ok[a] = operational_trajectory(robot, p[a], pd[a], pdd[a], work, out[a], True)
+        if not ok[a]:
+            out[a] = np.nan
+
+
+class RobotModel(ABC):
+    """A robot: kinematics, dynamics and drives behind one small interface.
+
+    Subclasses set the class attributes and implement the abstract methods.
+    Construct a built-in robot with :func:`taskenergy.robots.get_robot`.
+    """
+
+    name: ClassVar[str]
+    parameters_class: ClassVar[type[Parameters]]
+    joint_names: ClassVar[tuple[str, ...]]
+
+    def __init__(
+        self, variant: str | None = None, overrides: dict[str, Any] | None = None
+    ) -> None:
+        self.file = ModelFile.load(self.name)
+        self.variant = variant
+        self.params = build_parameters(self.parameters_class, self.file, variant, overrides)
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def regeneration(self) -> Regeneration:
+        """How the drives handle braking energy (see ``energy.drawn_energy``)."""
+        return self.params.regeneration
+
+    def with_overrides(self, **overrides: Any) -> Self:
+        """A copy of this robot with some parameters changed (what-if studies)."""
+        merged = {**self._overrides(), **overrides}
+        return type(self)(self.variant, merged)
+
+    def _overrides(self) -> dict[str, Any]:
+        base = build_parameters(self.parameters_class, self.file, self.variant)
+        return {
+            k: v for k, v in self.params.model_dump().items() if getattr(base, k) != v
+        }
+
+    @abstractmethod
+    def drive(self) -> DriveArrays:
+        """Per-joint drive constants for the electro-mechanical model."""
+
+    @abstractmethod
+    def kernel_params(self) -> tuple:
+        """The model as a NamedTuple of floats and arrays, the type that selects
+        this robot's compiled :func:`operational_trajectory`."""
+
+    @abstractmethod
+    def inverse_kinematics(self, p: np.ndarray) -> np.ndarray:
+        """Joint positions for end-effector positions.
+
+        p : array, shape (..., 3) [m]  ->  q : array, shape (..., n_joints);
+        NaN where the point is unreachable.
+        """
+
+    @abstractmethod
+    def forward_kinematics(self, q: np.ndarray) -> np.ndarray:
+        """End-effector positions for joint positions: (..., n_joints) -> (..., 3) [m]."""
+
+    def dynamics_operational(
+        self, p: np.ndarray, pd: np.ndarray, pdd: np.ndarray
+    ) -> JointTrajectory:
+        """Inverse kinematics and inverse dynamics along operational-space trajectories.
+
+        p, pd, pdd : array, shape (n_placements, n_samples, 3) [m, m/s, m/s^2].
+        """
+        p, pd, pdd = (np.ascontiguousarray(a, dtype=float) for a in (p, pd, pdd))
+        n, n_t, _ = p.shape
+        out = np.empty((n, 6, self.n_joints, n_t))
+        ok = np.zeros(n, dtype=np.bool_)
+        _batch_operational(self.kernel_params(), p, pd, pdd, out, ok)
+        return JointTrajectory(*(out[:, m].transpose(0, 2, 1) for m in range(6)), feasible=ok)
+
+    @abstractmethod
+    def potential_energy(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Gravitational potential energy [J] of configurations (..., n_joints), (..., 3)."""
+
+    @abstractmethod
+    def kinetic_energy(
+        self, q: np.ndarray, qd: np.ndarray, p: np.ndarray, pd: np.ndarray
+    ) -> np.ndarray:
+        """Kinetic energy [J] of the moving masses, as the dynamics model has them."""

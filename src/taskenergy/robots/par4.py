@@ -1,0 +1,551 @@
+"""Par4-family 4-DOF delta-like parallel robot (Scalera et al. 2020, "Par4 paper").
+
+Kinematics (Eqs. 1-10), lumped-mass dynamics (Eqs. 11-15) and the parameter
+set of Tables 1-2.  Each equation is one compiled function; the batch kernel
+:func:`_dynamics_kernel` calls them for every placement and time sample.
+
+Frame and conventions (docs/model-notes.md, Par4 section): base frame O with z
+up; motor i sits at P_i = OP (sx_i, sy_i)/sqrt(2) at height z_P, numbered
+counter-clockwise from the (-,-) quadrant, so sx = (-1, 1, 1, -1) and
+sy = (-1, -1, 1, 1); the upper arm swings in the vertical plane through O and
+P_i and ``q_i`` is measured from the horizontal, positive downwards (the
+convention that makes Eq. 4 the closure equation).  The fourth DOF (the
+end-effector rotation) is held at zero.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar, Literal, NamedTuple
+
+import numpy as np
+from numba import types
+from numba.extending import overload
+from pydantic import Field
+
+from .._jit import kernel
+from ..drives import DriveArrays
+from .base import Parameters, RobotModel, operational_trajectory
+
+SQRT2 = np.sqrt(2.0)
+#: Quadrant signs of the motor positions and the leg constants of Eq. 5.
+SX = np.array([-1.0, 1.0, 1.0, -1.0])
+SY = np.array([-1.0, -1.0, 1.0, 1.0])
+EPS = np.array([1.0, 0.0, 0.0, 1.0])
+
+
+def _p(value_range: str, symbol: str, unit: str, description: str, **kw: float) -> Field:
+    return Field(
+        description=f"{description} ({value_range})",
+        json_schema_extra={"symbol": symbol, "unit": unit},
+        **kw,
+    )
+
+
+class Par4Parameters(Parameters):
+    """Tables 1-2 of the Par4 paper and the modelling options (SI units)."""
+
+    OP: float = _p("> 0", "OP_i", "m", "distance from O to each motor axis", gt=0)
+    r_u: float = _p("> 0", "r_{u,i}", "m", "upper-arm length", gt=0)
+    r_l: float = _p("> 0", "r_{l,i}", "m", "forearm length", gt=0)
+    z_P: float = _p("|z_P| <= 1", "z_{P_i}", "m", "height of the motor axes", ge=-1, le=1)
+    z_e: float = _p(">= 0", "z_e", "m", "end-effector plane to B_i plane", ge=0)
+    l: float = _p(">= 0", "l", "m", "offset of the end effector along x", ge=0)
+    l1: float = _p(">= 0", "l_1", "m", "half length, bar of legs 1 and 4", ge=0)
+    l2: float = _p(">= 0", "l_2", "m", "half length, bar of legs 2 and 3", ge=0)
+    h: float = _p(">= 0", "h", "m", "platform linkage length", ge=0)
+    h1: float = _p(">= 0", "h_1", "m", "offset of B_i from the bar axis", ge=0)
+    K_t: float = _p("> 0", "K_t", "N m/A", "motor torque constant", gt=0)
+    K_e: float = _p("> 0", "K_e", "V s/rad", "motor back-emf constant", gt=0)
+    R: float = _p(">= 0", "R", "Ohm", "winding resistance", ge=0)
+    I_m: float = _p(">= 0", "I_m", "kg m^2", "motor rotor inertia", ge=0)
+    f_s: float = _p(">= 0", "f_s", "N m", "Coulomb friction torque", ge=0)
+    f_v: float = _p(">= 0", "f_v", "N m s/rad", "viscous friction coefficient", ge=0)
+    eta_d: float = _p("(0, 1]", "eta_d", "-", "driver efficiency", gt=0, le=1)
+    g: float = _p(">= 0", "g", "m/s^2", "gravitational acceleration", ge=0)
+    K_r: float = _p(">= 1", "K_r", "-", "reduction ratio", ge=1)
+    I_r: float = _p(">= 0", "I_r", "kg m^2", "gearbox inertia (motor side)", ge=0)
+    m_a: float = _p(">= 0", "m_a", "kg", "upper-arm mass", ge=0)
+    m_c: float = _p(">= 0", "m_c", "kg", "lumped forearm mass at each end", ge=0)
+    m_plat: float = _p(">= 0", "m_plat", "kg", "platform mass", ge=0)
+    m_p: float = _p(">= 0", "m_p", "kg", "payload mass", ge=0)
+    I_p: float = _p(">= 0", "I_p", "kg m^2", "payload inertia about z", ge=0)
+    ik_formula: Literal["atan", "printed-arcsin"] = "atan"
+    arm_gravity: Literal["potential", "printed"] = "potential"
+    platform_inertia: Literal["lumped", "printed"] = "lumped"
+    back_emf: Literal["kt", "printed"] = "kt"
+    friction_side: Literal["motor", "joint"] = "motor"
+    actuator_inertia: Literal["motor+gearbox", "motor"] = "motor+gearbox"
+    regen_efficiency: Literal["lossy", "printed"] = "lossy"
+    singularity_tol: float = _p(
+        "(0, 0.5)", "-", "-", "smallest |sin| of arm/forearm angle and of J_X kept", gt=0, lt=0.5
+    )
+
+    @property
+    def m_C(self) -> float:
+        """Lumped mass of each platform half [kg]: m_C = m_D = m_plat/2 + 2 m_c (Section 2.2)."""
+        return 0.5 * self.m_plat + 2.0 * self.m_c
+
+    def table(self) -> list[dict]:
+        rows = super().table()
+        rows.append(
+            {
+                "name": "m_C",
+                "symbol": "m_C",
+                "value": self.m_C,
+                "unit": "kg",
+                "description": "point mass (platform) = m_plat/2 + 2 m_c (derived; Table 2: 2.23)",
+            }
+        )
+        return rows
+
+
+# --------------------------------------------------------------------------
+# Kinematics, one function per equation
+# --------------------------------------------------------------------------
+
+
+@kernel
+def ik_offsets(x, y, c4, s4, x_P, y_P, sx, sy, eps, dl, dh, l, h):
+    """M_i, N_i [m]: Par4 paper, Eq. 5 (horizontal offset B_i - P_i).
+
+    ``c4, s4`` are cos(vartheta/4), sin(vartheta/4); ``sx, sy`` are
+    sign(x_P_i), sign(y_P_i); ``eps, dl, dh`` are the i-th entries of
+    epsilon = (1, 0, 0, 1), Delta l = (l1, l2, l2, l1), Delta h = (h1, ...).
+    """
+    M = x - eps * l - sy * 0.5 * h * s4 + sx * dl - x_P
+    N = y + sy * 0.5 * h * c4 + sy * dh - y_P
+    return M, N
+
+
+@kernel
+def ik_coefficients(M, N, dz, sx, sy, r_u, r_l):
+    """I_i, L_i, K_i of the closure equation: Par4 paper, Eq. 4.
+
+    ``dz = z + z_e - z_P`` [m] is the height of B_i above the motor axis.
+    """
+    I = 2.0 * dz * r_u
+    L = -SQRT2 * (M * sx + N * sy) * r_u
+    K = M * M + N * N + dz * dz + r_u * r_u - r_l * r_l
+    return I, L, K
+
+
+@kernel
+def joint_angle(I, L, K, printed_arcsin):
+    """Actuated joint angle q_i [rad] solving Eq. 3: Par4 paper, Eq. 6.
+
+    q = 2 atan(t), t = (-I - sqrt(Delta)) / (K - L), Delta = I^2 - K^2 + L^2:
+    the half-angle-tangent solution of I sin q + L cos q + K = 0, on the
+    branch with the elbow outside the line P_i B_i.  ``printed_arcsin`` uses
+    the 2 arcsin printed in the paper, which does not solve Eq. 3.
+
+    Returns (q, cos q, sin q), the cosine and sine from t without further
+    transcendental calls; NaNs where Delta < 0 (the point is out of reach).
+    """
+    disc = I * I - K * K + L * L
+    if disc < 0.0:
+        return np.nan, np.nan, np.nan
+    t = (-I - np.sqrt(disc)) / (K - L)
+    if printed_arcsin:
+        if abs(t) > 1.0:
+            return np.nan, np.nan, np.nan
+        return 2.0 * np.arcsin(t), 1.0 - 2.0 * t * t, 2.0 * t * np.sqrt(1.0 - t * t)
+    w = 1.0 / (1.0 + t * t)
+    return 2.0 * np.arctan(t), (1.0 - t * t) * w, 2.0 * t * w
+
+
+@kernel
+def closure_residual(q, M, N, dz, sx, sy, r_u, r_l):
+    """Residual [m^2] of the closure equation r_l^T r_l - r_l^2: Par4 paper, Eqs. 1-3."""
+    I, L, K = ik_coefficients(M, N, dz, sx, sy, r_u, r_l)
+    return I * np.sin(q) + L * np.cos(q) + K
+
+
+@kernel
+def actuation_jacobian(cq, sq, M, N, dz, sx, sy, r_u):
+    """Diagonal entry u_i^T (r_u,i x r_l,i) [m^2] of J_q: Par4 paper, Eq. 8.
+
+    With e_r = (sx, sy, 0)/sqrt(2), the motor axis u = e_z x e_r and the upper
+    arm r_u,i = r_u (cos q e_r - sin q e_z), the triple product equals
+    r_l . (u x r_u,i) = r_l . dA_i/dq.  Returns it and r_l,i = B_i - A_i [m].
+    """
+    erx, ery = sx / SQRT2, sy / SQRT2
+    rlx = M - r_u * cq * erx
+    rly = N - r_u * cq * ery
+    rlz = dz + r_u * sq
+    jq = r_u * (-sq * (rlx * erx + rly * ery) - cq * rlz)
+    return jq, rlx, rly, rlz
+
+
+@kernel
+def platform_jacobian_row(rlx, rly, rlz, sy, h, c4, s4):
+    """Row i of J_X: Par4 paper, Eq. 9.
+
+    (x_bi, y_bi, z_bi) = r_l,i and the fourth entry r_l,i . dB_i/dvartheta,
+    which equals sy_i (1/8) e_z^T (h x r_l,i) with h = F_3 - F_2 rotated by
+    vartheta/4: -1/8 for legs 1-2 and +1/8 for legs 3-4 as printed.
+    """
+    return rlx, rly, rlz, -sy * h / 8.0 * (c4 * rlx + s4 * rly)
+
+
+@kernel
+def joint_velocity(jq, jx0, jx1, jx2, jx3, xd, yd, zd, vd):
+    """qd_i [rad/s] = (J_q^-1 J_X Xd)_i: Par4 paper, Eq. 7 (J_q is diagonal)."""
+    return (jx0 * xd + jx1 * yd + jx2 * zd + jx3 * vd) / jq
+
+
+@kernel
+def joint_acceleration(
+    jq, rlx, rly, rlz, jx3, cq, sq, qd, sx, sy, r_u, h, c4, s4,
+    xd, yd, zd, vd, xdd, ydd, zdd, vdd,
+):  # fmt: skip
+    """qdd_i [rad/s^2]: Par4 paper, Eq. 10, qdd = J^-1 Xdd + J_q^-1 (Jd_X - Jd_q J^-1) Xd.
+
+    Row i reads J_q,ii qdd_i = J_X,i Xdd + Jd_X,i Xd - Jd_q,ii qd_i, with
+    Jd_X,i = (rd_l,i, rd_l,i . dB/dvartheta + r_l,i . d2B/dvartheta2 vd) and
+    Jd_q,ii = rd_l . dA/dq + r_l . d2A/dq2 qd, rd_l = Bd - dA/dq qd.
+    ``jq, r_l, jx3`` come from Eqs. 8-9 at the same sample.
+    """
+    erx, ery = sx / SQRT2, sy / SQRT2
+    dbx, dby = -sy * h / 8.0 * c4, -sy * h / 8.0 * s4
+    ddbx, ddby = sy * h / 32.0 * s4, -sy * h / 32.0 * c4
+    dax, day, daz = -r_u * sq * erx, -r_u * sq * ery, -r_u * cq
+    ddax, dday, ddaz = -r_u * cq * erx, -r_u * cq * ery, r_u * sq
+    rdx = xd + dbx * vd - dax * qd
+    rdy = yd + dby * vd - day * qd
+    rdz = zd - daz * qd
+    jxd3 = rdx * dbx + rdy * dby + (rlx * ddbx + rly * ddby) * vd
+    jqd = (rdx * dax + rdy * day + rdz * daz) + (rlx * ddax + rly * dday + rlz * ddaz) * qd
+    rhs = (
+        rlx * xdd + rly * ydd + rlz * zdd + jx3 * vdd
+        + rdx * xd + rdy * yd + rdz * zd + jxd3 * vd
+        - jqd * qd
+    )  # fmt: skip
+    return rhs / jq
+
+
+# --------------------------------------------------------------------------
+# Dynamics, one function per equation
+# --------------------------------------------------------------------------
+
+
+@kernel
+def actuator_torque(cq, qd, qdd, I_eq, m_eq, g, f_s, f_v, gravity_sign):
+    """tau_act [N m] of one actuator and upper arm: Par4 paper, Eq. 11.
+
+    tau_act = I_eq qdd + gravity + f_s sign(qd) + f_v qd, with ``cq = cos q``
+    and the gravity torque gravity_sign * g m_eq cos q (-1: dU/dq for q positive downwards,
+    the consistent default; +1: as printed).  Returns (total, gravity, friction).
+    """
+    grav = gravity_sign * g * m_eq * cq
+    fric = f_s * np.sign(qd) + f_v * qd
+    return I_eq * qdd + grav + fric, grav, fric
+
+
+@kernel
+def platform_force(xdd, ydd, zdd, vdd, m_inertia, m_weight, I_plat, g):
+    """Operational force of the platform masses C, D: Par4 paper, Eq. 13.
+
+    F = M_plat Xdd + 2 M_C G with G = (0, 0, g, 0): inertia of ``m_inertia``,
+    weight of ``m_weight`` (both 2 m_C in the consistent model).  Returns the
+    (inertial, gravity) parts, each a 4-tuple [N, N, N, N m].
+    """
+    return (
+        (m_inertia * xdd, m_inertia * ydd, m_inertia * zdd, I_plat * vdd),
+        (0.0, 0.0, m_weight * g, 0.0),
+    )
+
+
+@kernel
+def payload_force(xdd, ydd, zdd, vdd, m_p, I_p, g):
+    """Operational force of the payload M_p (Xdd + G): Par4 paper, Eq. 14.
+
+    Returns the (inertial, gravity) parts, each a 4-tuple [N, N, N, N m].
+    """
+    return (m_p * xdd, m_p * ydd, m_p * zdd, I_p * vdd), (0.0, 0.0, m_p * g, 0.0)
+
+
+@kernel
+def _inverse_transposed(w):
+    """Write A^-T of the 4x4 matrix A = w[0:4, 0:4] into w[4:8, 0:4] (cofactor formula).
+
+    Returns |det A| / prod(column norms of A): 1 for orthogonal columns, 0 when
+    singular; invariant to the units of each operational coordinate.
+    """
+    a00, a01, a02, a03 = w[0, 0], w[0, 1], w[0, 2], w[0, 3]
+    a10, a11, a12, a13 = w[1, 0], w[1, 1], w[1, 2], w[1, 3]
+    a20, a21, a22, a23 = w[2, 0], w[2, 1], w[2, 2], w[2, 3]
+    a30, a31, a32, a33 = w[3, 0], w[3, 1], w[3, 2], w[3, 3]
+    s0, s1, s2 = a00 * a11 - a10 * a01, a00 * a12 - a10 * a02, a00 * a13 - a10 * a03
+    s3, s4, s5 = a01 * a12 - a11 * a02, a01 * a13 - a11 * a03, a02 * a13 - a12 * a03
+    c5, c4, c3 = a22 * a33 - a32 * a23, a21 * a33 - a31 * a23, a21 * a32 - a31 * a22
+    c2, c1, c0 = a20 * a33 - a30 * a23, a20 * a32 - a30 * a22, a20 * a31 - a30 * a21
+    det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
+    r = 1.0 / det
+    # out[i, j] = (A^-1)[j, i]
+    w[4, 0] = (a11 * c5 - a12 * c4 + a13 * c3) * r
+    w[5, 0] = (-a01 * c5 + a02 * c4 - a03 * c3) * r
+    w[6, 0] = (a31 * s5 - a32 * s4 + a33 * s3) * r
+    w[7, 0] = (-a21 * s5 + a22 * s4 - a23 * s3) * r
+    w[4, 1] = (-a10 * c5 + a12 * c2 - a13 * c1) * r
+    w[5, 1] = (a00 * c5 - a02 * c2 + a03 * c1) * r
+    w[6, 1] = (-a30 * s5 + a32 * s2 - a33 * s1) * r
+    w[7, 1] = (a20 * s5 - a22 * s2 + a23 * s1) * r
+    w[4, 2] = (a10 * c4 - a11 * c2 + a13 * c0) * r
+    w[5, 2] = (-a00 * c4 + a01 * c2 - a03 * c0) * r
+    w[6, 2] = (a30 * s4 - a31 * s2 + a33 * s0) * r
+    w[7, 2] = (-a20 * s4 + a21 * s2 - a23 * s0) * r
+    w[4, 3] = (-a10 * c3 + a11 * c1 - a12 * c0) * r
+    w[5, 3] = (a00 * c3 - a01 * c1 + a02 * c0) * r
+    w[6, 3] = (-a30 * s3 + a31 * s1 - a32 * s0) * r
+    w[7, 3] = (a20 * s3 - a21 * s1 + a22 * s0) * r
+    norms = 1.0
+    for j in range(4):
+        norms *= np.sqrt(w[0, j] ** 2 + w[1, j] ** 2 + w[2, j] ** 2 + w[3, j] ** 2)
+    return abs(det) / norms
+
+
+@kernel
+def total_torque(w, tau_act, F, out, row):
+    """Joint torques [N m]: Par4 paper, Eq. 15, tau = tau_act + J^T (F_plat + F_p).
+
+    J^T F = J_q J_X^-T F since J = J_X^-1 J_q (Eq. 7) and J_q is diagonal.
+    Reads J_X^-T from w[4:8, 0:4], J_q from w[0, 4:8], tau_act (4,) from
+    w[tau_act, 4:8] and F from w[F, 4:8]; writes out[row, 0:4].
+    """
+    for i in range(4):
+        lam = w[4 + i, 0] * w[F, 4] + w[4 + i, 1] * w[F, 5] + w[4 + i, 2] * w[F, 6] + w[4 + i, 3] * w[F, 7]
+        out[row, i] = w[tau_act, 4 + i] + w[0, 4 + i] * lam
+
+
+class Par4Kernel(NamedTuple):
+    """The Par4 model as plain floats and arrays for the compiled kernels."""
+
+    x_P: np.ndarray
+    y_P: np.ndarray
+    z_P: float
+    dl: np.ndarray
+    dh: np.ndarray
+    r_u: float
+    r_l: float
+    z_e: float
+    l: float
+    h: float
+    I_eq: float
+    m_eq: float
+    g: float
+    f_s: float
+    f_v: float
+    gravity_sign: float
+    m_inertia: float
+    m_weight: float
+    m_p: float
+    I_p: float
+    printed_arcsin: bool
+    tol: float
+
+
+@kernel
+def par4_sample(k, x, y, z, xd, yd, zd, xdd, ydd, zdd, w, out):
+    """Inverse kinematics and dynamics of one sample (Eqs. 4-15), vartheta = 0.
+
+    Writes the rows q, qd, qdd, tau, tau_gravity, tau_friction of ``out``
+    (6, 4) and returns False where the pose is out of reach or singular.
+    ``w`` (8, 8) is scratch: J_X in w[0:4, 0:4], J_X^-T in w[4:8, 0:4], and
+    the rows 0..4 of w[:, 4:8] hold J_q, F inertial, F gravity, tau_act, tau_act gravity.
+    """
+    c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
+    dz = z + k.z_e - k.z_P
+    for i in range(4):
+        sx, sy = SX[i], SY[i]
+        M, N = ik_offsets(x, y, c4, s4, k.x_P[i], k.y_P[i], sx, sy, EPS[i], k.dl[i], k.dh[i], k.l, k.h)
+        I, L, K = ik_coefficients(M, N, dz, sx, sy, k.r_u, k.r_l)
+        qi, cq, sq = joint_angle(I, L, K, k.printed_arcsin)
+        jqi, rlx, rly, rlz = actuation_jacobian(cq, sq, M, N, dz, sx, sy, k.r_u)
+        if not np.isfinite(qi) or abs(jqi) < k.tol * k.r_u * k.r_l:
+            return False
+        j0, j1, j2, j3 = platform_jacobian_row(rlx, rly, rlz, sy, k.h, c4, s4)
+        w[i, 0], w[i, 1], w[i, 2], w[i, 3] = j0, j1, j2, j3
+        w[0, 4 + i] = jqi
+        qdi = joint_velocity(jqi, j0, j1, j2, j3, xd, yd, zd, vtd)
+        qddi = joint_acceleration(
+            jqi, rlx, rly, rlz, j3, cq, sq, qdi, sx, sy, k.r_u, k.h, c4, s4,
+            xd, yd, zd, vtd, xdd, ydd, zdd, vtdd,
+        )  # fmt: skip
+        w[3, 4 + i], w[4, 4 + i], out[5, i] = actuator_torque(
+            cq, qdi, qddi, k.I_eq, k.m_eq, k.g, k.f_s, k.f_v, k.gravity_sign
+        )
+        out[0, i], out[1, i], out[2, i] = qi, qdi, qddi
+    if _inverse_transposed(w) < k.tol:
+        return False
+    (fi0, fi1, fi2, fi3), (fg0, fg1, fg2, fg3) = platform_force(
+        xdd, ydd, zdd, vtdd, k.m_inertia, k.m_weight, 0.0, k.g
+    )
+    (pi0, pi1, pi2, pi3), (pg0, pg1, pg2, pg3) = payload_force(xdd, ydd, zdd, vtdd, k.m_p, k.I_p, k.g)
+    w[2, 4], w[2, 5], w[2, 6], w[2, 7] = fg0 + pg0, fg1 + pg1, fg2 + pg2, fg3 + pg3
+    w[1, 4], w[1, 5], w[1, 6], w[1, 7] = fi0 + pi0 + w[2, 4], fi1 + pi1 + w[2, 5], fi2 + pi2 + w[2, 6], fi3 + pi3 + w[2, 7]
+    total_torque(w, 4, 2, out, 4)
+    total_torque(w, 3, 1, out, 3)
+    return True
+
+
+@kernel
+def par4_trajectory(k, p, pd, pdd, work, out, full):
+    """:func:`par4_sample` for every sample of one trajectory (n_samples, 3)."""
+    w = work[:8, :8]
+    o = work[8:14, :4]
+    for t in range(p.shape[0]):
+        if not par4_sample(
+            k, p[t, 0], p[t, 1], p[t, 2], pd[t, 0], pd[t, 1], pd[t, 2],
+            pdd[t, 0], pdd[t, 1], pdd[t, 2], w, o,
+        ):  # fmt: skip
+            return False
+        for m in range(6):
+            for i in range(4):
+                out[m, i, t] = o[m, i]
+    return True
+
+
+@overload(operational_trajectory, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+def _par4_operational_trajectory(k, p, pd, pdd, work, out, full):
+    if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
+        return lambda k, p, pd, pdd, work, out, full: par4_trajectory(k, p, pd, pdd, work, out, full)
+    return None
+
+
+@kernel
+def _closure_kernel(q, X, x_P, y_P, z_P, dl, dh, r_u, r_l, z_e, l, h, printed_arcsin, residual, out):
+    """Per point and leg: the IK joint angle (Eq. 6) or the closure residual (Eq. 3)."""
+    for a in range(X.shape[0]):
+        x, y, z, vt = X[a, 0], X[a, 1], X[a, 2], X[a, 3]
+        c4, s4 = np.cos(vt / 4.0), np.sin(vt / 4.0)
+        dz = z + z_e - z_P
+        for i in range(4):
+            M, N = ik_offsets(x, y, c4, s4, x_P[i], y_P[i], SX[i], SY[i], EPS[i], dl[i], dh[i], l, h)
+            if residual:
+                out[a, i] = closure_residual(q[a, i], M, N, dz, SX[i], SY[i], r_u, r_l)
+            else:
+                I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], r_u, r_l)
+                out[a, i] = joint_angle(I, L, K, printed_arcsin)[0]
+
+
+class Par4(RobotModel):
+    """The Par4-family parallel robot of the Par4 paper (Tables 1-2)."""
+
+    name: ClassVar[str] = "par4"
+    parameters_class: ClassVar[type[Parameters]] = Par4Parameters
+    joint_names: ClassVar[tuple[str, ...]] = ("q1", "q2", "q3", "q4")
+    params: Par4Parameters
+
+    # --- derived constants --------------------------------------------------
+
+    def _legs(self) -> dict[str, np.ndarray]:
+        P = self.params
+        return {
+            "x_P": SX * P.OP / SQRT2,
+            "y_P": SY * P.OP / SQRT2,
+            "dl": np.array([P.l1, P.l2, P.l2, P.l1]),
+            "dh": np.full(4, P.h1),
+        }
+
+    def _masses(self) -> dict[str, float]:
+        """Equivalent inertias and masses of Eqs. 11 and 13 (joint side)."""
+        P = self.params
+        I_act = P.I_m + (P.I_r if P.actuator_inertia == "motor+gearbox" else 0.0)
+        I_a = P.m_a * P.r_u**2 / 3.0
+        I_c = P.m_c * P.r_u**2
+        motor = P.friction_side == "motor"
+        return {
+            "I_eq": P.K_r**2 * I_act + I_a + I_c,
+            "m_eq": P.m_a * P.r_u / 2.0 + P.m_c * P.r_u,
+            "f_s": P.f_s * (P.K_r if motor else 1.0),
+            "f_v": P.f_v * (P.K_r**2 if motor else 1.0),
+            "gravity_sign": -1.0 if P.arm_gravity == "potential" else 1.0,
+            "m_inertia": 2.0 * P.m_C if P.platform_inertia == "lumped" else P.m_plat,
+            "m_weight": 2.0 * P.m_C,
+        }
+
+    # --- interface ----------------------------------------------------------
+
+    def drive(self) -> DriveArrays:
+        P = self.params
+        return DriveArrays.uniform(
+            4,
+            K_r=P.K_r,
+            eta_r=1.0,
+            K_t=P.K_t,
+            K_e=P.K_t if P.back_emf == "kt" else P.K_e,
+            R=P.R,
+            eta_d=P.eta_d,
+            regen_factor=P.eta_d if P.regen_efficiency == "lossy" else 1.0 / P.eta_d,
+        )
+
+    def kernel_params(self) -> Par4Kernel:
+        P, legs, m = self.params, self._legs(), self._masses()
+        return Par4Kernel(
+            legs["x_P"], legs["y_P"], P.z_P, legs["dl"], legs["dh"], P.r_u, P.r_l, P.z_e, P.l, P.h,
+            m["I_eq"], m["m_eq"], P.g, m["f_s"], m["f_v"], m["gravity_sign"],
+            m["m_inertia"], m["m_weight"], P.m_p, P.I_p, P.ik_formula == "printed-arcsin",
+            P.singularity_tol,
+        )  # fmt: skip
+
+    def inverse_kinematics(self, p: np.ndarray) -> np.ndarray:
+        p = np.asarray(p, dtype=float)
+        X = np.zeros(p.shape[:-1] + (4,))
+        X[..., :3] = p
+        return self._closure(np.zeros_like(X), X, residual=False)
+
+    def closure_residuals(self, q: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """Residuals [m^2] of Eq. 3 for joints q (..., 4) and poses X (..., 4) = (x, y, z, vartheta)."""
+        return self._closure(q, X, residual=True)
+
+    def _closure(self, q: np.ndarray, X: np.ndarray, residual: bool) -> np.ndarray:
+        q, X = np.broadcast_arrays(np.asarray(q, float), np.asarray(X, float))
+        shape = q.shape
+        out = np.empty((int(np.prod(shape[:-1])), 4))
+        legs, P = self._legs(), self.params
+        _closure_kernel(
+            np.ascontiguousarray(q.reshape(-1, 4)), np.ascontiguousarray(X.reshape(-1, 4)),
+            legs["x_P"], legs["y_P"], P.z_P, legs["dl"], legs["dh"], P.r_u, P.r_l, P.z_e,
+            P.l, P.h, P.ik_formula == "printed-arcsin", residual, out,
+        )  # fmt: skip
+        return out.reshape(shape)
+
+    def forward_kinematics(self, q: np.ndarray, iterations: int = 50) -> np.ndarray:
+        """Numerical forward kinematics (Newton on Eq. 3 in x, y, z, vartheta).
+
+        q : (..., 4) [rad] -> p : (..., 3) [m]; NaN where Newton does not converge.
+        The rotation vartheta is solved for too and must come out ~0 for joint
+        values produced by :meth:`inverse_kinematics`.
+        """
+        q = np.asarray(q, dtype=float)
+        flat = q.reshape(-1, 4)
+        X = np.tile([0.0, 0.0, -0.9, 0.0], (flat.shape[0], 1))
+        h = 1e-7
+        for _ in range(iterations):
+            r = self.closure_residuals(flat, X)
+            Jn = np.empty((flat.shape[0], 4, 4))
+            for c in range(4):
+                dX = np.zeros(4)
+                dX[c] = h
+                Jn[:, :, c] = (self.closure_residuals(flat, X + dX) - self.closure_residuals(flat, X - dX)) / (2 * h)
+            step = np.linalg.solve(Jn, r[..., None])[..., 0]
+            X = X - step
+            if np.all(np.abs(step) < 1e-14):
+                break
+        bad = np.any(np.abs(self.closure_residuals(flat, X)) > 1e-9, axis=-1)
+        X[bad] = np.nan
+        self.last_vartheta = X[:, 3].reshape(q.shape[:-1])
+        return X[:, :3].reshape(q.shape[:-1] + (3,))
+
+    def potential_energy(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:
+        P = self.params
+        q = np.asarray(q, float)
+        arms = P.g * (P.m_a * (P.z_P - 0.5 * P.r_u * np.sin(q)) + P.m_c * (P.z_P - P.r_u * np.sin(q)))
+        return arms.sum(axis=-1) + (2.0 * P.m_C + P.m_p) * P.g * np.asarray(p, float)[..., 2]
+
+    def kinetic_energy(self, q, qd, p, pd) -> np.ndarray:
+        m = self._masses()
+        qd, pd = np.asarray(qd, float), np.asarray(pd, float)
+        return 0.5 * m["I_eq"] * (qd**2).sum(axis=-1) + 0.5 * (m["m_inertia"] + self.params.m_p) * (
+            pd**2
+        ).sum(axis=-1)

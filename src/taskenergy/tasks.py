@@ -1,0 +1,97 @@
+"""Tasks and their placement in the robot workspace.
+
+A task is a straight rest-to-rest segment of length L followed with a motion
+law.  It is placed by (d, phi, theta, z): its midpoint C at distance d from the
+base axis, at angle phi from the x axis and at height z; its direction at
+angle theta from the segment OC.  The end effector travels from P_A to P_B.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .errors import InputError, describe_validation_error
+from .motion import MotionLaw
+
+#: Placement variables, their unit and allowed range.
+PLACEMENT_VARIABLES = {
+    "d": ("m", 0.0, np.inf),
+    "phi": ("rad", -2 * np.pi, 2 * np.pi),
+    "theta": ("rad", -2 * np.pi, 2 * np.pi),
+    "z": ("m", -np.inf, np.inf),
+}
+
+
+class SegmentTask(BaseModel):
+    """A straight move of length ``L`` [m] timed by ``law``, sampled ``n_samples`` times."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    L: float = Field(0.150, gt=0, description="path length [m]")
+    law: MotionLaw = MotionLaw()
+    n_samples: int = Field(150, ge=3, le=100_000, description="time samples per trajectory")
+
+    @classmethod
+    def build(cls, **values: object) -> SegmentTask:
+        """Validated constructor that raises an ``InputError`` naming the field."""
+        try:
+            return cls(**values)
+        except ValidationError as exc:
+            raise describe_validation_error(exc, "task") from None
+
+    def time_grid(self) -> np.ndarray:
+        """Time samples [s], shape (n_samples,)."""
+        return self.law.time_grid(self.n_samples)
+
+    def operational_trajectory(
+        self, A: np.ndarray, B: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Straight-line positions, velocities and accelerations from A to B.
+
+        A, B : arrays, shape (n, 3) [m].  Returns p, pd, pdd, each of shape
+        (n, n_samples, 3) [m, m/s, m/s^2].
+        """
+        s, sd, sdd = self.law.profile(self.time_grid())
+        delta = (B - A)[:, None, :]
+        p = A[:, None, :] + s[None, :, None] * delta
+        return p, sd[None, :, None] * delta, sdd[None, :, None] * delta
+
+
+def check_placement(**values: np.ndarray | float) -> None:
+    """Raise ``InputError`` naming any placement variable outside its range."""
+    for name, value in values.items():
+        if name not in PLACEMENT_VARIABLES:
+            raise InputError(
+                f"unknown placement variable {name!r}; allowed: {list(PLACEMENT_VARIABLES)}"
+            )
+        unit, lo, hi = PLACEMENT_VARIABLES[name]
+        arr = np.asarray(value, dtype=float)
+        if not np.all(np.isfinite(arr)) or np.any(arr < lo) or np.any(arr > hi):
+            raise InputError(
+                f"placement.{name} = {value!r}: must be finite and in [{lo}, {hi}] {unit}"
+            )
+
+
+def segment_endpoints(
+    d: np.ndarray, phi: np.ndarray, theta: np.ndarray, z: np.ndarray, L: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end points of a placed segment: Par4 paper, Eq. 21.
+
+    P_A = C - r (cos(theta+phi), sin(theta+phi)), P_B = C + r (...), with
+    C = d (cos phi, sin phi), r = L/2 and z_A = z_B = z.
+
+    Parameters
+    ----------
+    d, phi, theta, z : arrays broadcastable to shape (n,) [m, rad, rad, m].
+    L : segment length [m].
+
+    Returns
+    -------
+    A, B : arrays, shape (n, 3) [m].
+    """
+    d, phi, theta, z = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (d, phi, theta, z)))
+    r = 0.5 * L
+    c = np.stack([d * np.cos(phi), d * np.sin(phi), z], axis=-1)
+    u = np.stack([np.cos(theta + phi), np.sin(theta + phi), np.zeros_like(d)], axis=-1)
+    return c - r * u, c + r * u
