@@ -18,7 +18,7 @@ import numpy as np
 from ._jit import kernel
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power, trapezoid_weights
 from .robots.base import WORK_ROWS, RobotModel, operational_trajectory
-from .tasks import SegmentTask, segment_endpoints
+from .tasks import SegmentTask
 
 N_PARTS = len(BREAKDOWN_TERMS) - 1
 
@@ -114,7 +114,7 @@ def run_pipeline(
     history: bool = False,
 ) -> PipelineResult:
     """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,)."""
-    A, B = segment_endpoints(d, phi, theta, z, task.L)
+    A, B = task.endpoints(d, phi, theta, z)
     t = task.time_grid()
     s, sd, sdd = task.law.profile(t)
     n, n_j = A.shape[0], robot.n_joints

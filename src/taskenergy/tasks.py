@@ -31,6 +31,7 @@ class SegmentTask(BaseModel):
     L: float = Field(0.150, gt=0, description="path length [m]")
     law: MotionLaw = MotionLaw()
     n_samples: int = Field(150, ge=3, le=100_000, description="time samples per trajectory")
+    reverse: bool = Field(False, description="travel from P_B to P_A instead of P_A to P_B")
 
     @classmethod
     def build(cls, **values: object) -> SegmentTask:
@@ -43,6 +44,14 @@ class SegmentTask(BaseModel):
     def time_grid(self) -> np.ndarray:
         """Time samples [s], shape (n_samples,)."""
         return self.law.time_grid(self.n_samples)
+
+    def endpoints(self, d, phi, theta, z) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end points (n, 3) [m] of the task placed at (d, phi, theta, z).
+
+        Eq. 21's P_A -> P_B, or P_B -> P_A when ``reverse``.
+        """
+        A, B = segment_endpoints(d, phi, theta, z, self.L)
+        return (B, A) if self.reverse else (A, B)
 
     def operational_trajectory(
         self, A: np.ndarray, B: np.ndarray

@@ -20,7 +20,7 @@ from importlib import resources
 from typing import Any, ClassVar, Literal, Self, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .._jit import kernel
 from ..drives import DriveArrays
@@ -38,7 +38,11 @@ class Parameters(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    regeneration: Regeneration = "none"
+    regeneration: Regeneration = Field(
+        "none",
+        description="braking energy: none (dumped), per_axis (each drive regenerates), "
+        "shared_bus (motor powers summed on one DC bus)",
+    )
 
     def table(self) -> list[dict[str, Any]]:
         """Every parameter as ``{name, symbol, value, unit, description}``."""

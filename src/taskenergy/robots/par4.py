@@ -69,13 +69,27 @@ class Par4Parameters(Parameters):
     m_plat: float = _p(">= 0", "m_plat", "kg", "platform mass", ge=0)
     m_p: float = _p(">= 0", "m_p", "kg", "payload mass", ge=0)
     I_p: float = _p(">= 0", "I_p", "kg m^2", "payload inertia about z", ge=0)
-    ik_formula: Literal["atan", "printed-arcsin"] = "atan"
-    arm_gravity: Literal["potential", "printed"] = "potential"
-    platform_inertia: Literal["lumped", "printed"] = "lumped"
-    back_emf: Literal["kt", "printed"] = "kt"
-    friction_side: Literal["motor", "joint"] = "motor"
-    actuator_inertia: Literal["motor+gearbox", "motor"] = "motor+gearbox"
-    regen_efficiency: Literal["lossy", "printed"] = "lossy"
+    ik_formula: Literal["atan", "printed-arcsin"] = Field(
+        "atan", description="Eq. 6: 2 atan (solves Eq. 3) or the printed 2 arcsin"
+    )
+    arm_gravity: Literal["potential", "printed"] = Field(
+        "potential", description="Eq. 11 gravity torque: dU/dq (consistent) or +g M_arm cos q as printed"
+    )
+    platform_inertia: Literal["lumped", "printed"] = Field(
+        "lumped", description="Eq. 13: 2 m_C in inertia and weight, or m_plat inertia / 2 m_C weight"
+    )
+    back_emf: Literal["kt", "printed"] = Field(
+        "kt", description="Eq. 17 back-emf constant: K_t (power-consistent) or the printed K_e"
+    )
+    friction_side: Literal["motor", "joint"] = Field(
+        "motor", description="f_s, f_v act on the motor shaft (x K_r, K_r^2 at the joint) or the joint"
+    )
+    actuator_inertia: Literal["motor+gearbox", "motor"] = Field(
+        "motor+gearbox", description="I_act in I_eq of Eq. 11: I_m + I_r, or I_m"
+    )
+    regen_efficiency: Literal["lossy", "printed"] = Field(
+        "lossy", description="Eq. 18 for braking power: times eta_d (lossy) or divided by eta_d (printed)"
+    )
     singularity_tol: float = _p(
         "(0, 0.5)", "-", "-", "smallest |sin| of arm/forearm angle and of J_X kept", gt=0, lt=0.5
     )

@@ -1,0 +1,340 @@
+"""Command-line interface: ``taskenergy robots|show|trajectory|map|reproduce``.
+
+The library is SI throughout; so is the CLI: lengths in m, angles in rad,
+times in s, energies in J.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from . import __version__
+from .cases import available_papers, cases_for
+from .energy import BREAKDOWN_DOC
+from .errors import InputError
+from .motion import MotionLaw
+from .robots import ROBOTS, RobotModel, get_robot
+from .summary import extrema
+from .sweep import energy_map, simulate
+from .tasks import SegmentTask
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Where to put a robot task so that the robot spends the least energy doing it.",
+)
+console = Console()
+
+#: Work (placements x samples) above which a sweep shows a progress bar (~1 s).
+PROGRESS_THRESHOLD = 2_000_000
+
+RobotArg = Annotated[str, typer.Argument(help=f"robot model: {', '.join(ROBOTS)}")]
+VariantOpt = Annotated[
+    Optional[str], typer.Option("--variant", help="named variant of the robot's parameter file")
+]
+SetOpt = Annotated[
+    Optional[list[str]],
+    typer.Option("--set", help="override a parameter by its paper symbol: NAME=VALUE (SI units)"),
+]
+SamplesOpt = Annotated[int, typer.Option("--samples", help="time samples per trajectory")]
+
+
+def _parse_value(text: str) -> Any:
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
+
+
+def _robot(name: str, variant: str | None, sets: list[str] | None) -> RobotModel:
+    overrides = {}
+    for item in sets or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise InputError(f"--set {item!r}: expected NAME=VALUE")
+        overrides[key.strip()] = _parse_value(value.strip())
+    return get_robot(name, variant, overrides)
+
+
+def _jsonable(obj: Any) -> Any:
+    """Arrays to lists and NaN to null, recursively."""
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (float, np.floating)):
+        return None if math.isnan(obj) else float(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def _write_json(path: Path, doc: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(_jsonable(doc), indent=1))
+    console.print(f"wrote {path}")
+
+
+@contextmanager
+def _progress(work: int, total: int, label: str) -> Iterator[Any]:
+    """A rich progress bar over ``total`` placements when ``work`` is large."""
+    if work < PROGRESS_THRESHOLD:
+        yield None
+        return
+    with Progress(
+        TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeRemainingColumn(), console=console, transient=True,
+    ) as bar:  # fmt: skip
+        task = bar.add_task(label, total=total)
+        yield lambda n: bar.advance(task, n)
+
+
+def _fail(exc: Exception) -> None:
+    console.print(f"[red]error:[/red] {exc}")
+    raise typer.Exit(2)
+
+
+@app.callback()
+def main() -> None:
+    """taskenergy: energy models, task-placement maps and their optima."""
+
+
+@app.command()
+def version() -> None:
+    """Print the version."""
+    console.print(__version__)
+
+
+@app.command()
+def robots() -> None:
+    """List the built-in robot models and their variants."""
+    table = Table("robot", "model", "joints", "regeneration", "variants")
+    for name, cls in ROBOTS.items():
+        r = cls()
+        table.add_row(name, r.file.title, str(r.n_joints), r.regeneration, ", ".join(r.file.variants))
+    console.print(table)
+
+
+@app.command()
+def show(
+    robot: RobotArg,
+    variant: VariantOpt = None,
+    set_: SetOpt = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """Every parameter of a robot with its paper symbol, value and unit."""
+    try:
+        r = _robot(robot, variant, set_)
+    except InputError as exc:
+        _fail(exc)
+    rows = r.params.table()
+    if as_json:
+        print(json.dumps(_jsonable({"robot": robot, "variant": variant or "default",
+                                    "source": r.file.source, "parameters": rows}), indent=1))  # fmt: skip
+        return
+    table = Table("name", "symbol", "value", "unit", "description", title=f"{r.file.title} ({r.file.source})")
+    for row in rows:
+        table.add_row(row["name"], row["symbol"], str(row["value"]), row["unit"], row["description"])
+    console.print(table)
+
+
+@app.command()
+def trajectory(
+    robot: RobotArg,
+    d: Annotated[float, typer.Option(help="distance of the task midpoint from the axis [m]")],
+    phi: Annotated[float, typer.Option(help="angle of the midpoint from the x axis [rad]")],
+    theta: Annotated[float, typer.Option(help="orientation of the task from the segment d [rad]")],
+    z: Annotated[float, typer.Option(help="height of the task [m]")],
+    length: Annotated[float, typer.Option(help="path length L [m]")] = 0.150,
+    time: Annotated[float, typer.Option(help="execution time T [s]")] = 0.150,
+    accel: Annotated[float, typer.Option(help="acceleration time t1 / T")] = 1 / 3,
+    decel: Annotated[float, typer.Option(help="deceleration time t3 / T")] = 1 / 3,
+    samples: SamplesOpt = 150,
+    reverse: Annotated[bool, typer.Option(help="travel from P_B to P_A")] = False,
+    variant: VariantOpt = None,
+    set_: SetOpt = None,
+    json_file: Annotated[Optional[Path], typer.Option("--json", help="write histories and energies")] = None,
+    csv_file: Annotated[Optional[Path], typer.Option("--csv", help="write the time histories")] = None,
+    plot: Annotated[Optional[Path], typer.Option(help="write a PNG of the histories")] = None,
+) -> None:
+    """Execute one placed task (Par4 paper, Figs. 6-7): torques, currents, power, energy."""
+    try:
+        r = _robot(robot, variant, set_)
+        law = MotionLaw.build(T=time, accel_fraction=accel, decel_fraction=decel)
+        task = SegmentTask.build(L=length, law=law, n_samples=samples, reverse=reverse)
+        res = simulate(r, task, d=d, phi=phi, theta=theta, z=z)
+    except InputError as exc:
+        _fail(exc)
+    if not res.feasible:
+        console.print("[yellow]the task is unreachable or crosses a singularity: energies are NaN[/yellow]")
+    table = Table("quantity", "value [J]", "meaning", title=f"{robot}: d={d} m, phi={phi} rad, theta={theta} rad, z={z} m")
+    table.add_row("energy", f"{res.energy:.4f}", f"drawn by the drives (regeneration: {res.regeneration})")
+    for key, doc in (("E_c", "consumed"), ("E_e", "net electric"), ("E_r", "recovered")):
+        table.add_row(key, f"{getattr(res, key):.4f}", doc)
+    for j, e in enumerate(res.E_c_motor):
+        table.add_row(f"E_c motor {j + 1}", f"{e:.4f}", "consumed by this motor")
+    for key, value in res.breakdown.items():
+        table.add_row(f"  {key}", f"{value:.4f}", BREAKDOWN_DOC[key])
+    console.print(table)
+    if json_file:
+        _write_json(json_file, {
+            "robot": robot, "variant": variant or "default", "regeneration": res.regeneration,
+            "placement": {"d": d, "phi": phi, "theta": theta, "z": z},
+            "task": task.model_dump(), "feasible": res.feasible,
+            "t": res.t, "p": res.p, "q": res.q, "qd": res.qd, "qdd": res.qdd, "tau": res.tau,
+            "current": res.current, "power": res.power,
+            "E_c": res.E_c, "E_e": res.E_e, "E_r": res.E_r, "energy": res.energy,
+            "E_c_motor": res.E_c_motor, "breakdown": res.breakdown,
+        })  # fmt: skip
+    if csv_file:
+        csv_file.parent.mkdir(parents=True, exist_ok=True)
+        names = r.joint_names
+        cols = {"t": res.t[:, None], "x,y,z": res.p, "q": res.q, "qd": res.qd, "qdd": res.qdd,
+                "tau": res.tau, "i": res.current, "P": res.power}  # fmt: skip
+        header = ["t [s]", "x [m]", "y [m]", "z [m]"]
+        units = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m", "i": "A", "P": "W"}
+        header += [f"{k}{j + 1} [{u}]" for k, u in units.items() for j in range(len(names))]
+        with csv_file.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(header)
+            writer.writerows(np.hstack(list(cols.values())).tolist())
+        console.print(f"wrote {csv_file}")
+    if plot:
+        from .plots import plot_trajectory, save_figure
+
+        save_figure(plot_trajectory(res), plot)
+        console.print(f"wrote {plot}")
+
+
+def _print_extrema(title: str, rows: list[dict[str, Any]]) -> None:
+    keys = list(rows[0])
+    table = Table(*keys, title=title)
+    for row in rows:
+        table.add_row(*(f"{row[k]:.4g}" for k in keys))
+    console.print(table)
+
+
+@app.command("map")
+def map_(
+    robot: RobotArg,
+    case: Annotated[str, typer.Option(help="a named case of the robot's paper, e.g. 1, 2, 3 (Table 3)")],
+    grid: Annotated[Optional[int], typer.Option(help="values per swept variable (default: the paper's)")] = None,
+    samples: SamplesOpt = 150,
+    variant: VariantOpt = None,
+    set_: SetOpt = None,
+    out: Annotated[Optional[Path], typer.Option(help="directory for the NetCDF map and PNG figure")] = None,
+) -> None:
+    """Energy map of a paper case: extrema per panel, NetCDF and figure."""
+    try:
+        r = _robot(robot, variant, set_)
+        cases = cases_for(robot)
+        if case not in cases:
+            raise InputError(f"--case {case!r}: allowed {sorted(cases)} for robot {robot!r}")
+        c = cases[case]
+        coords = c.grid(grid)
+        task = c.task(samples)
+    except InputError as exc:
+        _fail(exc)
+    n = int(np.prod([np.size(v) for v in coords.values()]))
+    with _progress(n * samples, n, f"case {case}") as advance:
+        ds = energy_map(r, task, **coords, progress=advance)
+    _print_extrema(f"{robot} case {case}: {c.description} [J, m, rad, %]", extrema(ds, panel=c.panels))
+    console.print(f"{ds.attrs['n_infeasible']} of {ds.attrs['n_points']} placements infeasible (NaN)")
+    if out:
+        from .files import save_map
+        from .plots import plot_map, save_figure
+
+        console.print(f"wrote {save_map(ds, out / f'{robot}_case{case}.nc')}")
+        save_figure(plot_map(ds, panel=c.panels), out / f"{robot}_case{case}.png")
+        console.print(f"wrote {out / f'{robot}_case{case}.png'}")
+
+
+def _comparison_table(rep: Any, table_name: str) -> Table:
+    rows = [r for r in rep.rows if r.table == table_name]
+    table = Table("map", "quantity", "ours", "paper", "ours - paper",
+                  title=f"{rep.paper.key}: Table {table_name} (variant: {rep.variant})")  # fmt: skip
+    for r in rows:
+        for k in r.paper:
+            diff = f"{100 * r.rel_error(k):+.1f} %" if k in ("E_min", "E_max") else f"{r.difference(k):+.3f}"
+            table.add_row(r.map, k, f"{r.ours[k]:.4g}", f"{r.paper[k]:.4g}", diff)
+        table.add_section()
+    return table
+
+
+@app.command()
+def reproduce(
+    paper: Annotated[Optional[str], typer.Argument(help=f"paper key: {', '.join(available_papers())}; all if omitted")] = None,
+    variant: Annotated[str, typer.Option(help="'paper' (the reading named in the paper file), 'default', or a variant name")] = "paper",
+    grid: Annotated[Optional[int], typer.Option(help="values per swept variable (default: the paper's)")] = None,
+    samples: SamplesOpt = 150,
+    out: Annotated[Optional[Path], typer.Option(help="directory for tables, NetCDF maps and PNG figures")] = None,
+    json_file: Annotated[Optional[Path], typer.Option("--json", help="write the comparison as JSON")] = None,
+) -> None:
+    """Recompute a paper's maps and print ours beside the published tables."""
+    from . import reproduce as rp
+
+    keys = [paper] if paper else available_papers()
+    reps, defaults = [], {}
+    try:
+        for key in keys:
+            chosen = None if variant == "default" else variant
+            rep = rp.reproduce(key, chosen, grid, samples)
+            reps.append(rep)
+            if rep.variant != "default":
+                defaults[key] = rp.reproduce(key, None, grid, samples)
+    except InputError as exc:
+        _fail(exc)
+    lines = []
+    for rep in reps:
+        console.print(f"[bold]{rep.paper.title}[/bold]\nmodel variant used: [bold]{rep.variant}[/bold]")
+        for name in dict.fromkeys(r.table for r in rep.rows):
+            console.print(_comparison_table(rep, name))
+        lines.append(f"{rep.paper.key} ({rep.variant}): mean |rel. error| E_min "
+                     f"{100 * rep.mean_abs_rel_error('E_min'):.1f} %, E_max {100 * rep.mean_abs_rel_error('E_max'):.1f} %")  # fmt: skip
+        base = defaults.get(rep.paper.key)
+        if base:
+            lines.append(f"{rep.paper.key} (default, physically consistent model): mean |rel. error| E_min "
+                         f"{100 * base.mean_abs_rel_error('E_min'):.1f} %, E_max {100 * base.mean_abs_rel_error('E_max'):.1f} %")  # fmt: skip
+        lines += [f"  {'PASS' if ok else 'FAIL'}: {text}" for text, ok in rep.claims()]
+    console.print("\n".join(lines))
+    if json_file:
+        _write_json(json_file, rp.to_json(reps, defaults))
+    if out:
+        _write_reproduction(out, reps, lines)
+
+
+def _write_reproduction(out: Path, reps: list[Any], summary: list[str]) -> None:
+    from .files import save_map
+    from .plots import plot_map, save_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    record = Console(record=True, width=120, file=io.StringIO())
+    for rep in reps:
+        for name in dict.fromkeys(r.table for r in rep.rows):
+            record.print(_comparison_table(rep, name))
+        for case_name, ds in rep.maps.items():
+            stem = out / f"{rep.paper.key}_case{case_name}"
+            save_map(ds, stem.with_suffix(".nc"))
+            save_figure(plot_map(ds, panel=rep.paper.cases[case_name].panels), stem.with_suffix(".png"))
+    record.print("\n".join(summary))
+    (out / "tables.txt").write_text(record.export_text())
+    console.print(f"wrote tables.txt, NetCDF maps and PNG figures to {out}/")

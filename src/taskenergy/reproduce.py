@@ -1,0 +1,121 @@
+"""Reproduce a paper's tables: compute its maps and compare with the printed values."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .cases import Paper, load_paper
+from .robots import get_robot
+from .summary import extrema
+from .sweep import energy_map
+
+#: Keys compared as energies (relative error) and as locations (difference).
+ENERGY_KEYS = ("E_min", "E_max")
+
+
+@dataclass
+class Row:
+    """One map of a published table: our values beside the paper's."""
+
+    table: str
+    map: str
+    ours: dict[str, float]
+    paper: dict[str, float]
+
+    def rel_error(self, key: str) -> float:
+        """(ours - paper) / paper for an energy key."""
+        return (self.ours[key] - self.paper[key]) / self.paper[key]
+
+    def difference(self, key: str) -> float:
+        """ours - paper for a location key [m or rad]."""
+        return self.ours[key] - self.paper[key]
+
+    def location_keys(self) -> list[str]:
+        return [k for k in self.paper if k not in ENERGY_KEYS and k != "reduction"]
+
+
+@dataclass
+class Reproduction:
+    """Result of :func:`reproduce` for one paper and one model variant."""
+
+    paper: Paper
+    variant: str
+    rows: list[Row]
+    maps: dict[str, xr.Dataset] = field(default_factory=dict)
+
+    def mean_abs_rel_error(self, key: str) -> float:
+        return float(np.mean([abs(r.rel_error(key)) for r in self.rows]))
+
+    def claims(self) -> list[tuple[str, bool]]:
+        """The paper's qualitative findings, each with whether our maps show it."""
+        return CLAIMS.get(self.paper.key, lambda rows: [])(self.rows)
+
+
+def _par4_claims(rows: list[Row]) -> list[tuple[str, bool]]:
+    t5 = [r for r in rows if r.table == "5"]
+    e_min = [r.ours["E_min"] for r in t5 if r.paper["z"] >= -1.13 - 1e-9]
+    t4 = [r for r in rows if r.table == "4"]
+    close = sum(abs(r.difference("theta_min")) <= 0.2 for r in t4)
+    return [
+        ("Table 5: E_min falls monotonically with depth, z = -0.73 .. -1.13 m",
+         bool(np.all(np.diff(e_min) < 0))),
+        (f"Table 4: theta_min within 0.2 rad of the paper in {close} of {len(t4)} maps (>= 4)",
+         close >= 4),
+    ]  # fmt: skip
+
+
+CLAIMS: dict[str, Callable[[list[Row]], list[tuple[str, bool]]]] = {"par4": _par4_claims}
+
+
+def reproduce(
+    key: str,
+    variant: str | None = "paper",
+    points: int | None = None,
+    n_samples: int = 150,
+    progress: Callable[[int], None] | None = None,
+) -> Reproduction:
+    """Compute every map of paper ``key`` and pair its extrema with the published tables.
+
+    ``variant="paper"`` uses the reading the paper file names (``paper.variant``);
+    None uses the robot's default (physically consistent) model; any other
+    string names a variant of the robot's parameter file.
+    """
+    paper = load_paper(key)
+    name = paper.variant if variant == "paper" else variant
+    robot = get_robot(paper.robot, name)
+    rows: list[Row] = []
+    maps: dict[str, xr.Dataset] = {}
+    for case_name, case in paper.cases.items():
+        ds = energy_map(robot, case.task(n_samples), **case.grid(points), progress=progress)
+        ds.attrs["case"] = case_name
+        maps[case_name] = ds
+        for ours, published in zip(extrema(ds, panel=case.panels), paper.tables[case.table]):
+            keep = [k for k in published if k != "map"]
+            rows.append(
+                Row(case.table, published["map"], {k: ours[k] for k in keep}, {k: published[k] for k in keep})
+            )
+    return Reproduction(paper, name or "default", rows, maps)
+
+
+def to_json(reproductions: list[Reproduction], defaults: dict[str, Reproduction]) -> dict[str, Any]:
+    """The ``--json`` document: ``{paper: [{table, map, variant, ours, paper, ours_default}]}``."""
+    doc: dict[str, Any] = {}
+    for rep in reproductions:
+        base = defaults.get(rep.paper.key)
+        doc[rep.paper.key] = [
+            {
+                "table": r.table,
+                "map": r.map,
+                "variant": rep.variant,
+                "ours": r.ours,
+                "paper": r.paper,
+                **({"ours_default": base.rows[i].ours} if base else {}),
+            }
+            for i, r in enumerate(rep.rows)
+        ]
+    return doc
