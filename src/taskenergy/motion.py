@@ -67,8 +67,10 @@ def trapezoidal_profile(
     """Trapezoidal speed law (Par4 paper, Section 4), normalised to s(0)=0, s(T)=1.
 
     Constant acceleration for ``t1``, cruise, constant deceleration for ``t3``;
-    the cruise speed is ``1 / (T - (t1 + t3) / 2)``.  At the phase boundaries
-    the acceleration takes the value of the phase that starts there.
+    the cruise speed is ``1 / (T - (t1 + t3) / 2)``.  At an inner phase
+    boundary the acceleration takes the value of the phase that starts there;
+    at t = 0 and t = T that of the first and last phase (one-sided limits, so
+    the trapezoidal rule of Eq. 20 sees the move, not the rest around it).
 
     Parameters
     ----------
@@ -90,5 +92,4 @@ def trapezoidal_profile(
     s = np.where(dec, 1.0 - 0.5 * a3 * (T - t) ** 2, s)
     sd = np.where(acc, a1 * t, np.where(dec, a3 * (T - t), v))
     sdd = np.where(acc, a1, np.where(dec, -a3, 0.0))
-    sdd = np.where(t >= T, 0.0, sdd)
     return s, sd, sdd

@@ -31,15 +31,15 @@ def _pipeline_kernel(
     n_p, n_j, n_t = A.shape[0], E_c.shape[1], s.shape[0]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
-    path = np.zeros((3, n_t, 3))  # position, velocity, acceleration
+    path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
     for a in range(n_p):
         for c in range(3):
             dc = B[a, c] - A[a, c]
             for k in range(n_t):
-                path[0, k, c] = A[a, c] + s[k] * dc
-                path[1, k, c] = sd[k] * dc
-                path[2, k, c] = sdd[k] * dc
+                path[0, c, k] = A[a, c] + s[k] * dc
+                path[1, c, k] = sd[k] * dc
+                path[2, c, k] = sdd[k] * dc
         ok[a] = operational_trajectory(robot, path[0], path[1], path[2], work, b, store)
         if not ok[a]:
             E_c[a], E_e[a], E_r[a], E_bus[a], parts[a] = np.nan, np.nan, np.nan, np.nan, np.nan

@@ -147,8 +147,8 @@ def operational_trajectory(robot, p, pd, pdd, work, out, full):
     Parameters
     ----------
     robot : the robot's kernel NamedTuple.
-    p, pd, pdd : float arrays (n_samples, 3), end-effector position [m],
-        velocity [m/s] and acceleration [m/s^2] in the base frame.
+    p, pd, pdd : float arrays (3, n_samples), end-effector position [m],
+        velocity [m/s] and acceleration [m/s^2] in the base frame (x, y, z rows).
     work : float array (WORK_ROWS, n_samples), scratch space the robot may use.
     out : float array (6, n_joints, n_samples), written: joint position,
         speed, acceleration, torque, and the torque's gravity and friction parts.
@@ -168,7 +168,7 @@ WORK_ROWS = 48
 
 @kernel
 def _batch_operational(robot, p, pd, pdd, out, ok):
-    n_p, n_t, _ = p.shape
+    n_p, _, n_t = p.shape
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     for a in range(n_p):
         ok[a] = operational_trajectory(robot, p[a], pd[a], pdd[a], work, out[a], True)
@@ -242,8 +242,8 @@ class RobotModel(ABC):
 
         p, pd, pdd : array, shape (n_placements, n_samples, 3) [m, m/s, m/s^2].
         """
-        p, pd, pdd = (np.ascontiguousarray(a, dtype=float) for a in (p, pd, pdd))
-        n, n_t, _ = p.shape
+        p, pd, pdd = (np.ascontiguousarray(np.swapaxes(a, 1, 2), dtype=float) for a in (p, pd, pdd))
+        n, _, n_t = p.shape
         out = np.empty((n, 6, self.n_joints, n_t))
         ok = np.zeros(n, dtype=np.bool_)
         _batch_operational(self.kernel_params(), p, pd, pdd, out, ok)

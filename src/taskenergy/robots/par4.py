@@ -144,7 +144,7 @@ def ik_coefficients(M, N, dz, sx, sy, r_u, r_l):
 
 
 @kernel
-def joint_angle(I, L, K, printed_arcsin):
+def joint_angle(I, L, K, printed_arcsin, with_angle):
     """Actuated joint angle q_i [rad] solving Eq. 3: Par4 paper, Eq. 6.
 
     q = 2 atan(t), t = (-I - sqrt(Delta)) / (K - L), Delta = I^2 - K^2 + L^2:
@@ -152,19 +152,18 @@ def joint_angle(I, L, K, printed_arcsin):
     branch with the elbow outside the line P_i B_i.  ``printed_arcsin`` uses
     the 2 arcsin printed in the paper, which does not solve Eq. 3.
 
-    Returns (q, cos q, sin q), the cosine and sine from t without further
-    transcendental calls; NaNs where Delta < 0 (the point is out of reach).
+    Returns (q, cos q, sin q); cos q and sin q come from t without further
+    transcendental calls, q itself only if ``with_angle`` (else 0).  Where
+    Delta < 0 (out of reach) the square root makes all three NaN.
     """
-    disc = I * I - K * K + L * L
-    if disc < 0.0:
-        return np.nan, np.nan, np.nan
-    t = (-I - np.sqrt(disc)) / (K - L)
+    t = (-I - np.sqrt(I * I - K * K + L * L)) / (K - L)
     if printed_arcsin:
-        if abs(t) > 1.0:
-            return np.nan, np.nan, np.nan
-        return 2.0 * np.arcsin(t), 1.0 - 2.0 * t * t, 2.0 * t * np.sqrt(1.0 - t * t)
+        r = np.sqrt(1.0 - t * t)  # NaN where |t| > 1: arcsin undefined
+        q = 2.0 * np.arcsin(t) if with_angle else 0.0 * r
+        return q, 1.0 - 2.0 * t * t + 0.0 * r, 2.0 * t * r
     w = 1.0 / (1.0 + t * t)
-    return 2.0 * np.arctan(t), (1.0 - t * t) * w, 2.0 * t * w
+    q = 2.0 * np.arctan(t) if with_angle else 0.0 * t
+    return q, (1.0 - t * t) * w, 2.0 * t * w
 
 
 @kernel
@@ -279,56 +278,47 @@ def payload_force(xdd, ydd, zdd, vdd, m_p, I_p, g):
 
 
 @kernel
-def _inverse_transposed(w):
-    """Write A^-T of the 4x4 matrix A = w[0:4, 0:4] into w[4:8, 0:4] (cofactor formula).
+def _inverse_transposed(
+    a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33
+):  # fmt: skip
+    """A^-T of a 4x4 matrix A (cofactor formula, no branches), row-major 16-tuple.
 
-    Returns |det A| / prod(column norms of A): 1 for orthogonal columns, 0 when
-    singular; invariant to the units of each operational coordinate.
+    Also returns |det A| / prod(column norms of A): 1 for orthogonal columns,
+    0 when singular, invariant to the units of each operational coordinate.
     """
-    a00, a01, a02, a03 = w[0, 0], w[0, 1], w[0, 2], w[0, 3]
-    a10, a11, a12, a13 = w[1, 0], w[1, 1], w[1, 2], w[1, 3]
-    a20, a21, a22, a23 = w[2, 0], w[2, 1], w[2, 2], w[2, 3]
-    a30, a31, a32, a33 = w[3, 0], w[3, 1], w[3, 2], w[3, 3]
     s0, s1, s2 = a00 * a11 - a10 * a01, a00 * a12 - a10 * a02, a00 * a13 - a10 * a03
     s3, s4, s5 = a01 * a12 - a11 * a02, a01 * a13 - a11 * a03, a02 * a13 - a12 * a03
     c5, c4, c3 = a22 * a33 - a32 * a23, a21 * a33 - a31 * a23, a21 * a32 - a31 * a22
     c2, c1, c0 = a20 * a33 - a30 * a23, a20 * a32 - a30 * a22, a20 * a31 - a30 * a21
     det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
     r = 1.0 / det
-    # out[i, j] = (A^-1)[j, i]
-    w[4, 0] = (a11 * c5 - a12 * c4 + a13 * c3) * r
-    w[5, 0] = (-a01 * c5 + a02 * c4 - a03 * c3) * r
-    w[6, 0] = (a31 * s5 - a32 * s4 + a33 * s3) * r
-    w[7, 0] = (-a21 * s5 + a22 * s4 - a23 * s3) * r
-    w[4, 1] = (-a10 * c5 + a12 * c2 - a13 * c1) * r
-    w[5, 1] = (a00 * c5 - a02 * c2 + a03 * c1) * r
-    w[6, 1] = (-a30 * s5 + a32 * s2 - a33 * s1) * r
-    w[7, 1] = (a20 * s5 - a22 * s2 + a23 * s1) * r
-    w[4, 2] = (a10 * c4 - a11 * c2 + a13 * c0) * r
-    w[5, 2] = (-a00 * c4 + a01 * c2 - a03 * c0) * r
-    w[6, 2] = (a30 * s4 - a31 * s2 + a33 * s0) * r
-    w[7, 2] = (-a20 * s4 + a21 * s2 - a23 * s0) * r
-    w[4, 3] = (-a10 * c3 + a11 * c1 - a12 * c0) * r
-    w[5, 3] = (a00 * c3 - a01 * c1 + a02 * c0) * r
-    w[6, 3] = (-a30 * s3 + a31 * s1 - a32 * s0) * r
-    w[7, 3] = (a20 * s3 - a21 * s1 + a22 * s0) * r
-    norms = 1.0
-    for j in range(4):
-        norms *= np.sqrt(w[0, j] ** 2 + w[1, j] ** 2 + w[2, j] ** 2 + w[3, j] ** 2)
-    return abs(det) / norms
+    norms = (
+        np.sqrt(a00 * a00 + a10 * a10 + a20 * a20 + a30 * a30)
+        * np.sqrt(a01 * a01 + a11 * a11 + a21 * a21 + a31 * a31)
+        * np.sqrt(a02 * a02 + a12 * a12 + a22 * a22 + a32 * a32)
+        * np.sqrt(a03 * a03 + a13 * a13 + a23 * a23 + a33 * a33)
+    )
+    return (
+        (a11 * c5 - a12 * c4 + a13 * c3) * r, (-a10 * c5 + a12 * c2 - a13 * c1) * r,
+        (a10 * c4 - a11 * c2 + a13 * c0) * r, (-a10 * c3 + a11 * c1 - a12 * c0) * r,
+        (-a01 * c5 + a02 * c4 - a03 * c3) * r, (a00 * c5 - a02 * c2 + a03 * c1) * r,
+        (-a00 * c4 + a01 * c2 - a03 * c0) * r, (a00 * c3 - a01 * c1 + a02 * c0) * r,
+        (a31 * s5 - a32 * s4 + a33 * s3) * r, (-a30 * s5 + a32 * s2 - a33 * s1) * r,
+        (a30 * s4 - a31 * s2 + a33 * s0) * r, (-a30 * s3 + a31 * s1 - a32 * s0) * r,
+        (-a21 * s5 + a22 * s4 - a23 * s3) * r, (a20 * s5 - a22 * s2 + a23 * s1) * r,
+        (-a20 * s4 + a21 * s2 - a23 * s0) * r, (a20 * s3 - a21 * s1 + a22 * s0) * r,
+    ), abs(det) / norms
 
 
 @kernel
-def total_torque(w, tau_act, F, out, row):
-    """Joint torques [N m]: Par4 paper, Eq. 15, tau = tau_act + J^T (F_plat + F_p).
+def total_torque(tau_act, jq, inv_t, f0, f1, f2, f3):
+    """Joint torque [N m] of one actuator: Par4 paper, Eq. 15, tau = tau_act + J^T (F_plat + F_p).
 
-    J^T F = J_q J_X^-T F since J = J_X^-1 J_q (Eq. 7) and J_q is diagonal.
-    Reads J_X^-T from w[4:8, 0:4], J_q from w[0, 4:8], tau_act (4,) from
-    w[tau_act, 4:8] and F from w[F, 4:8]; writes out[row, 0:4].
+    J^T F = J_q J_X^-T F since J = J_X^-1 J_q (Eq. 7) and J_q is diagonal;
+    ``inv_t`` is this actuator's row of J_X^-T (4-tuple), ``f0..f3`` the
+    operational force [N, N, N, N m] and ``tau_act`` the torque of Eq. 11.
     """
-    for i in range(4):
-        lam = w[4 + i, 0] * w[F, 4] + w[4 + i, 1] * w[F, 5] + w[4 + i, 2] * w[F, 6] + w[4 + i, 3] * w[F, 7]
-        out[row, i] = w[tau_act, 4 + i] + w[0, 4 + i] * lam
+    return tau_act + jq * (inv_t[0] * f0 + inv_t[1] * f1 + inv_t[2] * f2 + inv_t[3] * f3)
 
 
 class Par4Kernel(NamedTuple):
@@ -358,64 +348,68 @@ class Par4Kernel(NamedTuple):
     tol: float
 
 
-@kernel
-def par4_sample(k, x, y, z, xd, yd, zd, xdd, ydd, zdd, w, out):
-    """Inverse kinematics and dynamics of one sample (Eqs. 4-15), vartheta = 0.
-
-    Writes the rows q, qd, qdd, tau, tau_gravity, tau_friction of ``out``
-    (6, 4) and returns False where the pose is out of reach or singular.
-    ``w`` (8, 8) is scratch: J_X in w[0:4, 0:4], J_X^-T in w[4:8, 0:4], and
-    the rows 0..4 of w[:, 4:8] hold J_q, F inertial, F gravity, tau_act, tau_act gravity.
-    """
-    c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
-    dz = z + k.z_e - k.z_P
-    for i in range(4):
-        sx, sy = SX[i], SY[i]
-        M, N = ik_offsets(x, y, c4, s4, k.x_P[i], k.y_P[i], sx, sy, EPS[i], k.dl[i], k.dh[i], k.l, k.h)
-        I, L, K = ik_coefficients(M, N, dz, sx, sy, k.r_u, k.r_l)
-        qi, cq, sq = joint_angle(I, L, K, k.printed_arcsin)
-        jqi, rlx, rly, rlz = actuation_jacobian(cq, sq, M, N, dz, sx, sy, k.r_u)
-        if not np.isfinite(qi) or abs(jqi) < k.tol * k.r_u * k.r_l:
-            return False
-        j0, j1, j2, j3 = platform_jacobian_row(rlx, rly, rlz, sy, k.h, c4, s4)
-        w[i, 0], w[i, 1], w[i, 2], w[i, 3] = j0, j1, j2, j3
-        w[0, 4 + i] = jqi
-        qdi = joint_velocity(jqi, j0, j1, j2, j3, xd, yd, zd, vtd)
-        qddi = joint_acceleration(
-            jqi, rlx, rly, rlz, j3, cq, sq, qdi, sx, sy, k.r_u, k.h, c4, s4,
-            xd, yd, zd, vtd, xdd, ydd, zdd, vtdd,
-        )  # fmt: skip
-        w[3, 4 + i], w[4, 4 + i], out[5, i] = actuator_torque(
-            cq, qdi, qddi, k.I_eq, k.m_eq, k.g, k.f_s, k.f_v, k.gravity_sign
-        )
-        out[0, i], out[1, i], out[2, i] = qi, qdi, qddi
-    if _inverse_transposed(w) < k.tol:
-        return False
-    (fi0, fi1, fi2, fi3), (fg0, fg1, fg2, fg3) = platform_force(
-        xdd, ydd, zdd, vtdd, k.m_inertia, k.m_weight, 0.0, k.g
-    )
-    (pi0, pi1, pi2, pi3), (pg0, pg1, pg2, pg3) = payload_force(xdd, ydd, zdd, vtdd, k.m_p, k.I_p, k.g)
-    w[2, 4], w[2, 5], w[2, 6], w[2, 7] = fg0 + pg0, fg1 + pg1, fg2 + pg2, fg3 + pg3
-    w[1, 4], w[1, 5], w[1, 6], w[1, 7] = fi0 + pi0 + w[2, 4], fi1 + pi1 + w[2, 5], fi2 + pi2 + w[2, 6], fi3 + pi3 + w[2, 7]
-    total_torque(w, 4, 2, out, 4)
-    total_torque(w, 3, 1, out, 3)
-    return True
+# Rows of the scratch buffer used by par4_trajectory.
+_JX, _JQ, _TACT, _TGRAV, _COND = 0, 16, 20, 24, 28
 
 
 @kernel
 def par4_trajectory(k, p, pd, pdd, work, out, full):
-    """:func:`par4_sample` for every sample of one trajectory (n_samples, 3)."""
-    w = work[:8, :8]
-    o = work[8:14, :4]
-    for t in range(p.shape[0]):
-        if not par4_sample(
-            k, p[t, 0], p[t, 1], p[t, 2], pd[t, 0], pd[t, 1], pd[t, 2],
-            pdd[t, 0], pdd[t, 1], pdd[t, 2], w, o,
-        ):  # fmt: skip
+    """Inverse kinematics and dynamics (Eqs. 4-15) along one trajectory, vartheta = 0.
+
+    p, pd, pdd : (3, n) [m, m/s, m/s^2]; writes ``out`` (6, 4, n) (rows q, qd,
+    qdd, tau, tau_gravity, tau_friction) and returns False where any sample is
+    out of reach or singular.  The loops over samples hold no branches, so the
+    compiler vectorises them; the feasibility checks run afterwards.
+    """
+    n = p.shape[1]
+    c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
+    for i in range(4):
+        sx, sy, eps, dl, dh, x_P, y_P = SX[i], SY[i], EPS[i], k.dl[i], k.dh[i], k.x_P[i], k.y_P[i]
+        for t in range(n):
+            xd, yd, zd = pd[0, t], pd[1, t], pd[2, t]
+            dz = p[2, t] + k.z_e - k.z_P
+            M, N = ik_offsets(p[0, t], p[1, t], c4, s4, x_P, y_P, sx, sy, eps, dl, dh, k.l, k.h)
+            I, L, K = ik_coefficients(M, N, dz, sx, sy, k.r_u, k.r_l)
+            qi, cq, sq = joint_angle(I, L, K, k.printed_arcsin, full)
+            jqi, rlx, rly, rlz = actuation_jacobian(cq, sq, M, N, dz, sx, sy, k.r_u)
+            j0, j1, j2, j3 = platform_jacobian_row(rlx, rly, rlz, sy, k.h, c4, s4)
+            qdi = joint_velocity(jqi, j0, j1, j2, j3, xd, yd, zd, vtd)
+            qddi = joint_acceleration(
+                jqi, rlx, rly, rlz, j3, cq, sq, qdi, sx, sy, k.r_u, k.h, c4, s4,
+                xd, yd, zd, vtd, pdd[0, t], pdd[1, t], pdd[2, t], vtdd,
+            )  # fmt: skip
+            ta, tg, tf = actuator_torque(cq, qdi, qddi, k.I_eq, k.m_eq, k.g, k.f_s, k.f_v, k.gravity_sign)
+            work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = j0, j1
+            work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = j2, j3
+            work[_JQ + i, t], work[_TACT + i, t], work[_TGRAV + i, t] = jqi, ta, tg
+            out[0, i, t], out[1, i, t], out[2, i, t], out[5, i, t] = qi, qdi, qddi, tf
+    limit = k.tol * k.r_u * k.r_l
+    for i in range(4):
+        for t in range(n):
+            if not abs(work[_JQ + i, t]) >= limit:  # also catches NaN (out of reach)
+                return False
+    for t in range(n):
+        inv, cond = _inverse_transposed(
+            work[0, t], work[1, t], work[2, t], work[3, t], work[4, t], work[5, t],
+            work[6, t], work[7, t], work[8, t], work[9, t], work[10, t], work[11, t],
+            work[12, t], work[13, t], work[14, t], work[15, t],
+        )  # fmt: skip
+        xdd, ydd, zdd = pdd[0, t], pdd[1, t], pdd[2, t]
+        (fi0, fi1, fi2, fi3), (fg0, fg1, fg2, fg3) = platform_force(
+            xdd, ydd, zdd, vtdd, k.m_inertia, k.m_weight, 0.0, k.g
+        )
+        (pi0, pi1, pi2, pi3), (pg0, pg1, pg2, pg3) = payload_force(xdd, ydd, zdd, vtdd, k.m_p, k.I_p, k.g)
+        g0, g1, g2, g3 = fg0 + pg0, fg1 + pg1, fg2 + pg2, fg3 + pg3
+        f0, f1, f2, f3 = fi0 + pi0 + g0, fi1 + pi1 + g1, fi2 + pi2 + g2, fi3 + pi3 + g3
+        work[_COND, t] = cond
+        for i in range(4):
+            row = (inv[4 * i], inv[4 * i + 1], inv[4 * i + 2], inv[4 * i + 3])
+            jqi = work[_JQ + i, t]
+            out[3, i, t] = total_torque(work[_TACT + i, t], jqi, row, f0, f1, f2, f3)
+            out[4, i, t] = total_torque(work[_TGRAV + i, t], jqi, row, g0, g1, g2, g3)
+    for t in range(n):
+        if not work[_COND, t] >= k.tol:
             return False
-        for m in range(6):
-            for i in range(4):
-                out[m, i, t] = o[m, i]
     return True
 
 
@@ -439,7 +433,7 @@ def _closure_kernel(q, X, x_P, y_P, z_P, dl, dh, r_u, r_l, z_e, l, h, printed_ar
                 out[a, i] = closure_residual(q[a, i], M, N, dz, SX[i], SY[i], r_u, r_l)
             else:
                 I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], r_u, r_l)
-                out[a, i] = joint_angle(I, L, K, printed_arcsin)[0]
+                out[a, i] = joint_angle(I, L, K, printed_arcsin, True)[0]
 
 
 class Par4(RobotModel):
