@@ -269,14 +269,19 @@ def map_(
 
 
 def _comparison_table(rep: Any, table_name: str) -> Table:
+    """One row per map; each cell 'ours / paper', energies with the relative error."""
     rows = [r for r in rep.rows if r.table == table_name]
-    table = Table("map", "quantity", "ours", "paper", "ours - paper",
-                  title=f"{rep.paper.key}: Table {table_name} (variant: {rep.variant})")  # fmt: skip
+    keys = list(rows[0].paper)
+    table = Table("map", *keys, title=f"{rep.paper.key}: Table {table_name}, ours / paper "
+                  f"(variant: {rep.variant}; J, m, rad, %)")  # fmt: skip
     for r in rows:
-        for k in r.paper:
-            diff = f"{100 * r.rel_error(k):+.1f} %" if k in ("E_min", "E_max") else f"{r.difference(k):+.3f}"
-            table.add_row(r.map, k, f"{r.ours[k]:.4g}", f"{r.paper[k]:.4g}", diff)
-        table.add_section()
+        cells = []
+        for k in keys:
+            cell = f"{r.ours[k]:.3g} / {r.paper[k]:.3g}"
+            if k in ("E_min", "E_max"):
+                cell += f" ({100 * r.rel_error(k):+.0f}%)"
+            cells.append(cell)
+        table.add_row(r.map, *cells)
     return table
 
 
@@ -327,7 +332,7 @@ def _write_reproduction(out: Path, reps: list[Any], summary: list[str]) -> None:
     from .plots import plot_map, save_figure
 
     out.mkdir(parents=True, exist_ok=True)
-    record = Console(record=True, width=120, file=io.StringIO())
+    record = Console(record=True, width=200, file=io.StringIO())
     for rep in reps:
         for name in dict.fromkeys(r.table for r in rep.rows):
             record.print(_comparison_table(rep, name))
