@@ -26,6 +26,8 @@ class DriveArrays:
     K_t : motor torque constant [N m/A].
     K_e : back-emf constant used in the voltage equation [V s/rad].
     R : winding resistance [Ohm].
+    gear_printed : 1.0 where the gearbox efficiency multiplies the torque for
+        both power directions (SCARA paper, Eq. 18 as printed), else 0.0.
     eta_d : driver efficiency [-].
     regen_factor : what multiplies a negative (braking) terminal power to give
         the power returned to the supply: ``eta_d`` for a lossy driver,
@@ -34,6 +36,7 @@ class DriveArrays:
 
     K_r: np.ndarray
     eta_r: np.ndarray
+    gear_printed: np.ndarray
     K_t: np.ndarray
     K_e: np.ndarray
     R: np.ndarray
@@ -47,13 +50,16 @@ class DriveArrays:
 
 
 @kernel
-def motor_torque(tau: float, qd: float, K_r: float, eta_r: float) -> float:
+def motor_torque(tau: float, qd: float, K_r: float, eta_r: float, printed: float) -> float:
     """Motor-shaft torque [N m] for joint torque ``tau`` at joint speed ``qd``.
 
-    Par4 paper, Eq. 16 (left): tau_m = tau / K_r.  With a lossy gearbox
-    (efficiency eta_r < 1) the motor supplies tau / (K_r eta_r) while it drives
-    the load (tau * qd >= 0) and tau * eta_r / K_r while the load drives it back.
+    Par4 paper, Eq. 16 (left): tau_m = tau / K_r; SCARA paper, Eq. 18 with
+    the gearbox efficiency eta_r: the motor supplies tau / (K_r eta_r) while it
+    drives the load (tau * qd >= 0) and tau * eta_r / K_r while the load drives
+    it back.  ``printed`` = 1 uses Eq. 18 as printed, eta_r tau / K_r always.
     """
+    if printed > 0.0:
+        return eta_r * tau / K_r
     if tau * qd >= 0.0:
         return tau / (K_r * eta_r)
     return tau * eta_r / K_r

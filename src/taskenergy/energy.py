@@ -51,7 +51,7 @@ def split_power(P: float) -> tuple[float, float]:
 
 
 @kernel
-def sample_power(qd, tau, K_r, eta_r, K_t, K_e, R, eta_d, regen):
+def sample_power(qd, tau, K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen):
     """Drive chain of one joint at one sample (Par4 paper, Eqs. 16-18).
 
     Parameters: joint speed ``qd`` [rad/s], joint torque ``tau`` [N m] and the
@@ -63,7 +63,7 @@ def sample_power(qd, tau, K_r, eta_r, K_t, K_e, R, eta_d, regen):
     terminal power v i [W]).
     """
     qd_m = K_r * qd
-    tau_m = motor_torque(tau, qd, K_r, eta_r)
+    tau_m = motor_torque(tau, qd, K_r, eta_r, gear_printed)
     i = motor_current(tau_m, K_t)
     v = motor_voltage(i, qd_m, R, K_e)
     return electric_power(v, i, eta_d, regen), i, R * i * i, tau_m * qd_m, v * i

@@ -19,16 +19,19 @@ class MotionLaw(BaseModel):
 
     Attributes
     ----------
-    kind : "trapezoidal" — trapezoidal speed profile (Par4 paper, Section 4).
+    kind : "trapezoidal" — trapezoidal speed profile (Par4 paper, Section 4);
+        "poly3", "poly5" — cubic and quintic rest-to-rest polynomials (SCARA
+        paper, Section 4.1).
     T : total time [s], > 0.
-    accel_fraction : t1 / T, the acceleration time as a fraction of T, in (0, 1).
+    accel_fraction : t1 / T, the acceleration time as a fraction of T, in (0, 1)
+        (trapezoidal law only).
     decel_fraction : t3 / T, the deceleration time as a fraction of T, in (0, 1);
-        t1 + t3 <= T.
+        t1 + t3 <= T (trapezoidal law only).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    kind: Literal["trapezoidal"] = "trapezoidal"
+    kind: Literal["trapezoidal", "poly3", "poly5"] = "trapezoidal"
     T: float = Field(0.150, gt=0, description="execution time [s]")
     accel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t1/T")
     decel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t3/T")
@@ -56,6 +59,10 @@ class MotionLaw(BaseModel):
 
     def profile(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s [-], ds/dt [1/s], d2s/dt2 [1/s^2] at times ``t`` (n,)."""
+        if self.kind == "poly3":
+            return cubic_profile(t, self.T)
+        if self.kind == "poly5":
+            return quintic_profile(t, self.T)
         return trapezoidal_profile(
             t, self.T, self.accel_fraction * self.T, self.decel_fraction * self.T
         )
@@ -93,3 +100,23 @@ def trapezoidal_profile(
     sd = np.where(acc, a1 * t, np.where(dec, a3 * (T - t), v))
     sdd = np.where(acc, a1, np.where(dec, -a3, 0.0))
     return s, sd, sdd
+
+
+def cubic_profile(t: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rest-to-rest cubic law s = 3 tau^2 - 2 tau^3, tau = t/T (SCARA paper, "poly3").
+
+    t : (n,) [s]; returns s, ds/dt, d2s/dt2, each (n,) [-, 1/s, 1/s^2].
+    """
+    u = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)
+    return 3 * u**2 - 2 * u**3, (6 * u - 6 * u**2) / T, (6 - 12 * u) / T**2
+
+
+def quintic_profile(t: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rest-to-rest quintic law s = 10 tau^3 - 15 tau^4 + 6 tau^5 (SCARA paper, "poly5").
+
+    Zero speed and acceleration at both ends.  t : (n,) [s]; returns s,
+    ds/dt, d2s/dt2, each (n,) [-, 1/s, 1/s^2].
+    """
+    u = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)
+    s = 10 * u**3 - 15 * u**4 + 6 * u**5
+    return s, (30 * u**2 - 60 * u**3 + 30 * u**4) / T, (60 * u - 180 * u**2 + 120 * u**3) / T**2

@@ -25,7 +25,7 @@ N_PARTS = len(BREAKDOWN_TERMS) - 1
 
 @kernel
 def _pipeline_kernel(
-    robot, A, B, s, sd, sdd, w, K_r, eta_r, K_t, K_e, R, eta_d, regen,
+    robot, A, B, s, sd, sdd, w, K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen,
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, ok, hist,
 ):  # fmt: skip
     n_p, n_j, n_t = A.shape[0], E_c.shape[1], s.shape[0]
@@ -54,7 +54,7 @@ def _pipeline_kernel(
             for j in range(n_j):
                 qd_j, tau_j, tau_g, tau_f = b[1, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
                 P, i, copper, shaft, vi = sample_power(
-                    qd_j, tau_j, K_r[j], eta_r[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
+                    qd_j, tau_j, K_r[j], eta_r[j], gear_printed[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
                 )
                 P_c, P_r = split_power(P)
                 E_c[a, j] += wk * P_c
@@ -127,7 +127,7 @@ def run_pipeline(
     dr = robot.drive()
     _pipeline_kernel(
         robot.kernel_params(), A, B, s, sd, sdd, trapezoid_weights(t),
-        dr.K_r, dr.eta_r, dr.K_t, dr.K_e, dr.R, dr.eta_d, dr.regen_factor,
+        dr.K_r, dr.eta_r, dr.gear_printed, dr.K_t, dr.K_e, dr.R, dr.eta_d, dr.regen_factor,
         E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, ok, hist,
     )  # fmt: skip
     energy = EnergyArrays(

@@ -8,6 +8,8 @@ angle theta from the segment OC.  The end effector travels from P_A to P_B.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -32,6 +34,11 @@ class SegmentTask(BaseModel):
     law: MotionLaw = MotionLaw()
     n_samples: int = Field(150, ge=3, le=100_000, description="time samples per trajectory")
     reverse: bool = Field(False, description="travel from P_B to P_A instead of P_A to P_B")
+    space: Literal["operational", "joint"] = Field(
+        "operational",
+        description="plan the law on the straight line (operational) or between the "
+        "inverse kinematics of the end points (joint)",
+    )
 
     @classmethod
     def build(cls, **values: object) -> SegmentTask:

@@ -162,6 +162,52 @@ def operational_trajectory(robot, p, pd, pdd, work, out, full):
     raise NotImplementedError("called outside compiled code")
 
 
+def joint_trajectory(robot, q, qd, qdd, work, out, pos, full):
+    """Inverse dynamics along one joint-space trajectory (the robot hook for joint planning).
+
+    Registered per robot like :func:`operational_trajectory`.
+
+    Parameters
+    ----------
+    robot : the robot's kernel NamedTuple.
+    q, qd, qdd : float arrays (n_joints, n_samples) [rad or m, /s, /s^2].
+    work : float array (WORK_ROWS, n_samples), scratch.
+    out : float array (6, n_joints, n_samples), written as in
+        :func:`operational_trajectory` (rows 0-2 are copies of q, qd, qdd).
+    pos : float array (3, n_samples), written: the end-effector position [m].
+    full : bool, as in :func:`operational_trajectory`.
+
+    Returns
+    -------
+    bool : False when any sample leaves the workspace or is singular.
+    """
+    raise NotImplementedError("called outside compiled code")
+
+
+def task_inertia(robot, p, q, have_q, work, G):
+    """Operational-space inertia in the plane of the task along one path (the LEI hook).
+
+    G = J^-T M J^-1 (SCARA paper, Eq. 3) restricted to the x and y
+    directions, the plane of the paper's tasks; the kinetic energy of an
+    end-effector velocity v in that plane is 1/2 v^T G v.  Registered per
+    robot like :func:`operational_trajectory`.
+
+    Parameters
+    ----------
+    robot : the robot's kernel NamedTuple.
+    p : float array (3, n_samples) [m], end-effector positions.
+    q : float array (n_joints, n_samples); the joint positions if ``have_q``,
+        otherwise scratch the robot fills by inverse kinematics.
+    work : float array (WORK_ROWS, n_samples), scratch.
+    G : float array (3, n_samples), written: G_xx, G_xy, G_yy [kg].
+
+    Returns
+    -------
+    bool : False when any sample is unreachable or singular.
+    """
+    raise NotImplementedError("called outside compiled code")
+
+
 #: Rows of the per-trajectory scratch buffer handed to a robot.
 WORK_ROWS = 48
 
@@ -174,6 +220,27 @@ def _batch_operational(robot, p, pd, pdd, out, ok):
         ok[a] = operational_trajectory(robot, p[a], pd[a], pdd[a], work, out[a], True)
         if not ok[a]:
             out[a] = np.nan
+
+
+@kernel
+def _batch_joint(robot, q, qd, qdd, out, pos, ok):
+    n_p, _, n_t = q.shape
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    for a in range(n_p):
+        ok[a] = joint_trajectory(robot, q[a], qd[a], qdd[a], work, out[a], pos[a], True)
+        if not ok[a]:
+            out[a] = np.nan
+            pos[a] = np.nan
+
+
+@kernel
+def _batch_inertia(robot, p, q, have_q, G, ok):
+    n_p, _, n_t = p.shape
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    for a in range(n_p):
+        ok[a] = task_inertia(robot, p[a], q[a], have_q, work, G[a])
+        if not ok[a]:
+            G[a] = np.nan
 
 
 class RobotModel(ABC):
@@ -248,6 +315,40 @@ class RobotModel(ABC):
         ok = np.zeros(n, dtype=np.bool_)
         _batch_operational(self.kernel_params(), p, pd, pdd, out, ok)
         return JointTrajectory(*(out[:, m].transpose(0, 2, 1) for m in range(6)), feasible=ok)
+
+    def dynamics_joint(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tuple[JointTrajectory, np.ndarray]:
+        """Inverse dynamics along joint-space trajectories.
+
+        q, qd, qdd : array, shape (n_placements, n_samples, n_joints).
+        Returns the JointTrajectory and the end-effector positions (n, n_samples, 3) [m].
+        """
+        q, qd, qdd = (np.ascontiguousarray(np.swapaxes(a, 1, 2), dtype=float) for a in (q, qd, qdd))
+        n, _, n_t = q.shape
+        out = np.empty((n, 6, self.n_joints, n_t))
+        pos = np.empty((n, 3, n_t))
+        ok = np.zeros(n, dtype=np.bool_)
+        _batch_joint(self.kernel_params(), q, qd, qdd, out, pos, ok)
+        joint = JointTrajectory(*(out[:, m].transpose(0, 2, 1) for m in range(6)), feasible=ok)
+        return joint, pos.transpose(0, 2, 1)
+
+    def task_inertia(self, p: np.ndarray, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Operational-space inertia in the x-y plane (SCARA paper, Eq. 3) along paths.
+
+        p : (n, n_samples, 3) [m]; q : (n, n_samples, n_joints) or None (then
+        solved by inverse kinematics).  Returns G (n, n_samples, 2, 2) [kg] and
+        feasible (n,).
+        """
+        p = np.ascontiguousarray(np.swapaxes(np.asarray(p, float), 1, 2))
+        n, _, n_t = p.shape
+        have_q = q is not None
+        qa = (np.ascontiguousarray(np.swapaxes(np.asarray(q, float), 1, 2)) if have_q
+              else np.zeros((n, self.n_joints, n_t)))  # fmt: skip
+        G3 = np.empty((n, 3, n_t))
+        ok = np.zeros(n, dtype=np.bool_)
+        _batch_inertia(self.kernel_params(), p, qa, have_q, G3, ok)
+        G = np.empty((n, n_t, 2, 2))
+        G[..., 0, 0], G[..., 0, 1], G[..., 1, 0], G[..., 1, 1] = G3[:, 0], G3[:, 1], G3[:, 1], G3[:, 2]
+        return G, ok
 
     @abstractmethod
     def potential_energy(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -480,6 +480,7 @@ class Par4(RobotModel):
             4,
             K_r=P.K_r,
             eta_r=1.0,
+            gear_printed=0.0,
             K_t=P.K_t,
             K_e=P.K_t if P.back_emf == "kt" else P.K_e,
             R=P.R,
