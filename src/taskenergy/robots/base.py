@@ -106,11 +106,33 @@ def build_parameters(
                 f"allowed: {sorted(file.variants)}"
             )
         values.update({k: v for k, v in file.variants[variant].items() if k != "description"})
-    values.update(overrides or {})
+    for key, value in (overrides or {}).items():
+        _apply_override(cls, values, key, value, file.name)
     try:
         return cls(**values)
     except ValidationError as exc:
         raise describe_validation_error(exc, file.name) from None
+
+
+def _apply_override(cls: type[Parameters], values: dict[str, Any], key: str, value: Any, where: str) -> None:
+    """Set ``values[key] = value``; per-joint fields (tuples) take ``NAME=VALUE``
+    for every joint or ``NAME[i]=VALUE`` for joint i (1-based, as in the papers)."""
+    name, _, index = key.partition("[")
+    if name not in cls.model_fields:
+        raise InputError(f"{where}.{name}: unknown parameter; allowed: {sorted(cls.model_fields)}")
+    current = values.get(name, cls.model_fields[name].default)
+    per_joint = isinstance(current, (list, tuple))
+    if index:
+        if not per_joint or not index.endswith("]") or not index[:-1].isdigit():
+            raise InputError(f"{where}.{key}: NAME[i] works only for per-joint parameters, i = 1..n")
+        i = int(index[:-1])
+        if not 1 <= i <= len(current):
+            raise InputError(f"{where}.{key}: joint index must be in 1..{len(current)}")
+        values[name] = tuple(value if j == i - 1 else v for j, v in enumerate(current))
+    elif per_joint and not isinstance(value, (list, tuple)):
+        values[name] = tuple(value for _ in current)
+    else:
+        values[name] = value
 
 
 @dataclass(frozen=True)
