@@ -37,12 +37,19 @@ class Case:
     points: int
     table: str | None
     reverse: bool = False
+    law: str = "trapezoidal"
+    space: str = "operational"
+    samples: int = 150
+    summary: str = "extrema"
 
-    def task(self, n_samples: int = 150) -> SegmentTask:
-        """The case's task (trapezoidal law, t1 = t3 = T/3)."""
+    def task(
+        self, n_samples: int | None = None, law: str | None = None, space: str | None = None
+    ) -> SegmentTask:
+        """The case's task; the motion law, planning space and samples may be overridden."""
         return SegmentTask.build(
-            L=self.L, law=MotionLaw(T=self.T), n_samples=n_samples, reverse=self.reverse
-        )
+            L=self.L, law=MotionLaw.build(kind=law or self.law, T=self.T),
+            n_samples=n_samples or self.samples, reverse=self.reverse, space=space or self.space,
+        )  # fmt: skip
 
     def grid(self, points: int | None = None) -> dict[str, float | np.ndarray]:
         """Placement values for :func:`taskenergy.sweep.energy_map`.
@@ -93,6 +100,7 @@ def load_paper(key: str) -> Paper:
             name=name, description=c["description"], L=c["L"], T=c["T"], values=values,
             panels=c.get("panels"), n_panels=c.get("n_panels", 1), points=c["points"],
             table=c.get("table"), reverse=c.get("reverse", False),
+            **{k: c[k] for k in ("law", "space", "samples", "summary") if k in c},
         )  # fmt: skip
     meta = raw["paper"]
     return Paper(meta["key"], meta["robot"], meta["title"], meta.get("variant"), cases, raw.get("tables", {}))

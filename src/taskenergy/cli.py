@@ -27,7 +27,7 @@ from .energy import BREAKDOWN_DOC
 from .errors import InputError
 from .motion import MotionLaw
 from .robots import ROBOTS, RobotModel, get_robot
-from .summary import extrema
+from .summary import extrema, tei_summary
 from .sweep import energy_map, simulate
 from .tasks import SegmentTask
 
@@ -49,7 +49,9 @@ SetOpt = Annotated[
     Optional[list[str]],
     typer.Option("--set", help="override a parameter by its paper symbol: NAME=VALUE (SI units)"),
 ]
-SamplesOpt = Annotated[int, typer.Option("--samples", help="time samples per trajectory")]
+SamplesOpt = Annotated[Optional[int], typer.Option("--samples", help="time samples per trajectory (default: the robot paper's)")]
+LawOpt = Annotated[Optional[str], typer.Option("--law", help="motion law: trapezoidal, poly3, poly5 (default: the robot paper's)")]
+SpaceOpt = Annotated[Optional[str], typer.Option("--space", help="plan in operational or joint space (default: the robot paper's)")]
 
 
 def _parse_value(text: str) -> Any:
@@ -164,11 +166,13 @@ def trajectory(
     phi: Annotated[float, typer.Option(help="angle of the midpoint from the x axis [rad]")],
     theta: Annotated[float, typer.Option(help="orientation of the task from the segment d [rad]")],
     z: Annotated[float, typer.Option(help="height of the task [m]")],
-    length: Annotated[float, typer.Option(help="path length L [m]")] = 0.150,
-    time: Annotated[float, typer.Option(help="execution time T [s]")] = 0.150,
-    accel: Annotated[float, typer.Option(help="acceleration time t1 / T")] = 1 / 3,
-    decel: Annotated[float, typer.Option(help="deceleration time t3 / T")] = 1 / 3,
-    samples: SamplesOpt = 150,
+    length: Annotated[Optional[float], typer.Option(help="path length L [m] (default: the robot paper's)")] = None,
+    time: Annotated[Optional[float], typer.Option(help="execution time T [s] (default: the robot paper's)")] = None,
+    accel: Annotated[float, typer.Option(help="acceleration time t1 / T (trapezoidal law)")] = 1 / 3,
+    decel: Annotated[float, typer.Option(help="deceleration time t3 / T (trapezoidal law)")] = 1 / 3,
+    law: LawOpt = None,
+    space: SpaceOpt = None,
+    samples: SamplesOpt = None,
     reverse: Annotated[bool, typer.Option(help="travel from P_B to P_A")] = False,
     variant: VariantOpt = None,
     set_: SetOpt = None,
@@ -179,8 +183,14 @@ def trajectory(
     """Execute one placed task (Par4 paper, Figs. 6-7): torques, currents, power, energy."""
     try:
         r = _robot(robot, variant, set_)
-        law = MotionLaw.build(T=time, accel_fraction=accel, decel_fraction=decel)
-        task = SegmentTask.build(L=length, law=law, n_samples=samples, reverse=reverse)
+        base = _default_case(robot)
+        motion = MotionLaw.build(
+            kind=law or base.law, T=time or base.T, accel_fraction=accel, decel_fraction=decel
+        )
+        task = SegmentTask.build(
+            L=length or base.L, law=motion, n_samples=samples or base.samples,
+            reverse=reverse, space=space or base.space,
+        )  # fmt: skip
         res = simulate(r, task, d=d, phi=phi, theta=theta, z=z)
     except InputError as exc:
         _fail(exc)
@@ -225,6 +235,14 @@ def trajectory(
         console.print(f"wrote {plot}")
 
 
+def _default_case(robot: str) -> Any:
+    """The first paper case of a robot: the defaults of its task options."""
+    cases = cases_for(robot)
+    if not cases:
+        raise InputError(f"robot {robot!r} has no paper case to take task defaults from")
+    return next(iter(cases.values()))
+
+
 def _print_extrema(title: str, rows: list[dict[str, Any]]) -> None:
     keys = list(rows[0])
     table = Table(*keys, title=title)
@@ -238,7 +256,10 @@ def map_(
     robot: RobotArg,
     case: Annotated[str, typer.Option(help="a named case of the robot's paper, e.g. 1, 2, 3 (Table 3)")],
     grid: Annotated[Optional[int], typer.Option(help="values per swept variable (default: the paper's)")] = None,
-    samples: SamplesOpt = 150,
+    samples: SamplesOpt = None,
+    law: LawOpt = None,
+    space: SpaceOpt = None,
+    tei: Annotated[bool, typer.Option(help="also map the Trajectory Energy Index")] = False,
     variant: VariantOpt = None,
     set_: SetOpt = None,
     out: Annotated[Optional[Path], typer.Option(help="directory for the NetCDF map and PNG figure")] = None,
@@ -251,37 +272,46 @@ def map_(
             raise InputError(f"--case {case!r}: allowed {sorted(cases)} for robot {robot!r}")
         c = cases[case]
         coords = c.grid(grid)
-        task = c.task(samples)
+        task = c.task(samples, law, space)
     except InputError as exc:
         _fail(exc)
     n = int(np.prod([np.size(v) for v in coords.values()]))
-    with _progress(n * samples, n, f"case {case}") as advance:
-        ds = energy_map(r, task, **coords, progress=advance)
-    _print_extrema(f"{robot} case {case}: {c.description} [J, m, rad, %]", extrema(ds, panel=c.panels))
+    with _progress(n * task.n_samples, n, f"case {case}") as advance:
+        ds = energy_map(r, task, **coords, tei=tei, progress=advance)
+    title = f"{robot} case {case} ({task.law.kind}, {task.space} space): {c.description} [J, m, rad, %]"
+    _print_extrema(title, extrema(ds, panel=c.panels))
+    if tei:
+        _print_extrema(f"{robot} case {case}: energy and TEI minima", [tei_summary(ds)])
     console.print(f"{ds.attrs['n_infeasible']} of {ds.attrs['n_points']} placements infeasible (NaN)")
     if out:
         from .files import save_map
         from .plots import plot_map, save_figure
 
-        console.print(f"wrote {save_map(ds, out / f'{robot}_case{case}.nc')}")
-        save_figure(plot_map(ds, panel=c.panels), out / f"{robot}_case{case}.png")
-        console.print(f"wrote {out / f'{robot}_case{case}.png'}")
+        stem = out / f"{robot}_case{case}"
+        console.print(f"wrote {save_map(ds, stem.with_suffix('.nc'))}")
+        for var in ("energy", "TEI") if tei else ("energy",):
+            path = stem.with_name(f"{stem.name}_{var}.png") if tei else stem.with_suffix(".png")
+            save_figure(plot_map(ds, var=var, panel=c.panels), path)
+            console.print(f"wrote {path}")
 
 
 def _comparison_table(rep: Any, table_name: str) -> Table:
     """One row per map; each cell 'ours / paper', energies with the relative error."""
+    from .reproduce import RELATIVE_KEYS
+
     rows = [r for r in rep.rows if r.table == table_name]
     keys = list(rows[0].paper)
-    table = Table("map", *keys, title=f"{rep.paper.key}: Table {table_name}, ours / paper "
+    extra = [k for k in rows[0].ours if k not in rows[0].paper]
+    table = Table("map", *keys, *extra, title=f"{rep.paper.key}: Table {table_name}, ours / paper "
                   f"(variant: {rep.variant}; J, m, rad, %)")  # fmt: skip
     for r in rows:
         cells = []
         for k in keys:
             cell = f"{r.ours[k]:.3g} / {r.paper[k]:.3g}"
-            if k in ("E_min", "E_max"):
-                cell += f" ({100 * r.rel_error(k):+.0f}%)"
+            if k in RELATIVE_KEYS:
+                cell += f" ({100 * r.rel_error(k):+.1f}%)"
             cells.append(cell)
-        table.add_row(r.map, *cells)
+        table.add_row(r.map, *cells, *(f"{r.ours[k]:.3g}" for k in extra))
     return table
 
 
@@ -290,7 +320,7 @@ def reproduce(
     paper: Annotated[Optional[str], typer.Argument(help=f"paper key: {', '.join(available_papers())}; all if omitted")] = None,
     variant: Annotated[str, typer.Option(help="'paper' (the reading named in the paper file), 'default', or a variant name")] = "paper",
     grid: Annotated[Optional[int], typer.Option(help="values per swept variable (default: the paper's)")] = None,
-    samples: SamplesOpt = 150,
+    samples: Annotated[Optional[int], typer.Option(help="time samples per trajectory (default: the paper case's)")] = None,
     out: Annotated[Optional[Path], typer.Option(help="directory for tables, NetCDF maps and PNG figures")] = None,
     json_file: Annotated[Optional[Path], typer.Option("--json", help="write the comparison as JSON")] = None,
 ) -> None:

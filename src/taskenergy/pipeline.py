@@ -1,12 +1,14 @@
 """The compiled pipeline: placement -> path -> robot dynamics -> drives -> energy.
 
-One fused kernel walks a batch of placed tasks and, inside, their time
-samples: it builds the straight-line operational trajectory from the
-normalised motion law, calls the robot's compiled
-:func:`~taskenergy.robots.base.operational_sample`, runs each joint's drive
+A fused kernel walks a batch of placed tasks and, inside, their time samples:
+it builds the path from the normalised motion law (a straight line in
+operational space, or a straight line in joint space between the inverse
+kinematics of the end points), calls the robot's compiled hook
+(:func:`~taskenergy.robots.base.operational_trajectory` or
+:func:`~taskenergy.robots.base.joint_trajectory`), runs each joint's drive
 chain (:func:`~taskenergy.energy.sample_power`) and integrates with the
-trapezoidal rule.  Nothing of size (placements x samples) is ever allocated
-unless per-sample histories are asked for.
+trapezoidal rule.  Nothing of size (placements x samples) is allocated unless
+per-sample histories are asked for.
 """
 
 from __future__ import annotations
@@ -17,18 +19,79 @@ import numpy as np
 
 from ._jit import kernel
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power, trapezoid_weights
-from .robots.base import WORK_ROWS, RobotModel, operational_trajectory
+from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, operational_trajectory
 from .tasks import SegmentTask
 
 N_PARTS = len(BREAKDOWN_TERMS) - 1
 
+#: Names of the per-sample histories, in the order of the ``hist`` axis.
+HISTORY = ("q", "qd", "qdd", "tau", "current", "power")
+
 
 @kernel
-def _pipeline_kernel(
-    robot, A, B, s, sd, sdd, w, K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen,
-    E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, ok, hist,
-):  # fmt: skip
-    n_p, n_j, n_t = A.shape[0], E_c.shape[1], s.shape[0]
+def _mark_infeasible(res, hist, pos, a):
+    for m in range(len(res)):
+        res[m][a] = np.nan
+    if hist.shape[0] > 0:
+        hist[a] = np.nan
+        pos[a] = np.nan
+
+
+@kernel
+def _trajectory_energy(b, w, dr, res, hist, a):
+    """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
+
+    b : (6, n_joints, n) joint histories from the robot hook; w : (n,)
+    trapezoidal weights; dr : drive constants (K_r, eta_r, gear_printed, K_t,
+    K_e, R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus,
+    parts, peak_tau, peak_i) result rows to fill; hist : per-sample histories
+    (or empty).
+    """
+    K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen = dr
+    E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i = res
+    store = hist.shape[0] > 0
+    n_j, n_t = b.shape[1], b.shape[2]
+    bus_c = bus_r = cu = fr = gr = kin = gear = drv = emf = 0.0
+    for k in range(n_t):
+        wk = w[k]
+        bus = 0.0
+        for j in range(n_j):
+            qd_j, tau_j, tau_g, tau_f = b[1, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
+            P, i, copper, shaft, vi = sample_power(
+                qd_j, tau_j, K_r[j], eta_r[j], gear_printed[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
+            )
+            P_c, P_r = split_power(P)
+            E_c[a, j] += wk * P_c
+            E_r[a, j] += wk * P_r
+            E_e[a, j] += wk * P
+            bus += P
+            cu += wk * copper
+            fr += wk * tau_f * qd_j
+            gr += wk * tau_g * qd_j
+            kin += wk * (tau_j - tau_g - tau_f) * qd_j
+            gear += wk * (shaft - tau_j * qd_j)
+            drv += wk * (P - vi)
+            emf += wk * (vi - copper - shaft)
+            peak_tau[a, j] = max(peak_tau[a, j], abs(tau_j))
+            peak_i[a, j] = max(peak_i[a, j], abs(i))
+            if store:
+                hist[a, k, 0, j] = b[0, j, k]
+                hist[a, k, 1, j] = qd_j
+                hist[a, k, 2, j] = b[2, j, k]
+                hist[a, k, 3, j] = tau_j
+                hist[a, k, 4, j] = i
+                hist[a, k, 5, j] = P
+        bus_c += wk * max(bus, 0.0)
+        bus_r += wk * max(-bus, 0.0)
+    E_bus[a, 0] = bus_c
+    E_bus[a, 1] = bus_r
+    for m, value in enumerate((cu, fr, gr, kin, gear, drv, emf)):
+        parts[a, m] = value
+
+
+@kernel
+def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
+    n_p, n_j, n_t = A.shape[0], res[0].shape[1], s.shape[0]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
@@ -42,50 +105,37 @@ def _pipeline_kernel(
                 path[2, c, k] = sdd[k] * dc
         ok[a] = operational_trajectory(robot, path[0], path[1], path[2], work, b, store)
         if not ok[a]:
-            E_c[a], E_e[a], E_r[a], E_bus[a], parts[a] = np.nan, np.nan, np.nan, np.nan, np.nan
-            peak_tau[a], peak_i[a] = np.nan, np.nan
-            if store:
-                hist[a] = np.nan
+            _mark_infeasible(res, hist, pos, a)
             continue
-        bus_c = bus_r = cu = fr = gr = kin = gear = drv = emf = 0.0
-        for k in range(n_t):
-            wk = w[k]
-            bus = 0.0
-            for j in range(n_j):
-                qd_j, tau_j, tau_g, tau_f = b[1, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
-                P, i, copper, shaft, vi = sample_power(
-                    qd_j, tau_j, K_r[j], eta_r[j], gear_printed[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
-                )
-                P_c, P_r = split_power(P)
-                E_c[a, j] += wk * P_c
-                E_r[a, j] += wk * P_r
-                E_e[a, j] += wk * P
-                bus += P
-                cu += wk * copper
-                fr += wk * tau_f * qd_j
-                gr += wk * tau_g * qd_j
-                kin += wk * (tau_j - tau_g - tau_f) * qd_j
-                gear += wk * (shaft - tau_j * qd_j)
-                drv += wk * (P - vi)
-                emf += wk * (vi - copper - shaft)
-                peak_tau[a, j] = max(peak_tau[a, j], abs(tau_j))
-                peak_i[a, j] = max(peak_i[a, j], abs(i))
-                if store:
-                    hist[a, k, 0, j] = b[0, j, k]
-                    hist[a, k, 1, j] = qd_j
-                    hist[a, k, 2, j] = b[2, j, k]
-                    hist[a, k, 3, j] = tau_j
-                    hist[a, k, 4, j] = i
-                    hist[a, k, 5, j] = P
-            bus_c += wk * max(bus, 0.0)
-            bus_r += wk * max(-bus, 0.0)
-        E_bus[a, 0], E_bus[a, 1] = bus_c, bus_r
-        parts[a, 0], parts[a, 1], parts[a, 2], parts[a, 3] = cu, fr, gr, kin
-        parts[a, 4], parts[a, 5], parts[a, 6] = gear, drv, emf
+        if store:
+            pos[a] = path[0]
+        _trajectory_energy(b, w, dr, res, hist, a)
 
 
-#: Names of the per-sample histories, in the order of the ``hist`` axis.
-HISTORY = ("q", "qd", "qdd", "tau", "current", "power")
+@kernel
+def _joint_kernel(robot, qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos):
+    n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
+    store = hist.shape[0] > 0
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    path = np.zeros((3, n_j, n_t))  # q, qd, qdd
+    b = np.zeros((6, n_j, n_t))
+    p = np.zeros((3, n_t))
+    for a in range(n_p):
+        good = True
+        for j in range(n_j):
+            dq = qB[a, j] - qA[a, j]
+            good = good and np.isfinite(dq)
+            for k in range(n_t):
+                path[0, j, k] = qA[a, j] + s[k] * dq
+                path[1, j, k] = sd[k] * dq
+                path[2, j, k] = sdd[k] * dq
+        ok[a] = good and joint_trajectory(robot, path[0], path[1], path[2], work, b, p, store)
+        if not ok[a]:
+            _mark_infeasible(res, hist, pos, a)
+            continue
+        if store:
+            pos[a] = p
+        _trajectory_energy(b, w, dr, res, hist, a)
 
 
 @dataclass
@@ -94,7 +144,8 @@ class PipelineResult:
 
     energy : :class:`~taskenergy.energy.EnergyArrays`;
     history : dict name -> array (n, n_samples, n_joints) for the names in
-        :data:`HISTORY` [rad, rad/s, rad/s^2, N m, A, W], or empty;
+        :data:`HISTORY` [rad, rad/s, rad/s^2, N m, A, W], plus ``p``
+        (n, n_samples, 3) [m], the end-effector path; or empty;
     A, B : (n, 3) [m] start and end points.
     """
 
@@ -102,6 +153,11 @@ class PipelineResult:
     history: dict[str, np.ndarray]
     A: np.ndarray
     B: np.ndarray
+
+
+def joint_endpoints(robot: RobotModel, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint positions (n, n_joints) of the end points; NaN rows where unreachable."""
+    return robot.inverse_kinematics(A), robot.inverse_kinematics(B)
 
 
 def run_pipeline(
@@ -119,21 +175,26 @@ def run_pipeline(
     s, sd, sdd = task.law.profile(t)
     n, n_j = A.shape[0], robot.n_joints
     E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))
-    E_bus = np.zeros((n, 2))
-    parts = np.zeros((n, N_PARTS))
+    E_bus, parts = np.zeros((n, 2)), np.zeros((n, N_PARTS))
     peak_tau, peak_i = np.zeros((n, n_j)), np.zeros((n, n_j))
+    res = (E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i)
     ok = np.zeros(n, dtype=np.bool_)
     hist = np.zeros((n, t.size, len(HISTORY), n_j) if history else (0, 0, 0, 0))
-    dr = robot.drive()
-    _pipeline_kernel(
-        robot.kernel_params(), A, B, s, sd, sdd, trapezoid_weights(t),
-        dr.K_r, dr.eta_r, dr.gear_printed, dr.K_t, dr.K_e, dr.R, dr.eta_d, dr.regen_factor,
-        E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, ok, hist,
-    )  # fmt: skip
+    pos = np.zeros((n, 3, t.size) if history else (0, 3, 0))
+    dv = robot.drive()
+    dr = (dv.K_r, dv.eta_r, dv.gear_printed, dv.K_t, dv.K_e, dv.R, dv.eta_d, dv.regen_factor)
+    w = trapezoid_weights(t)
+    if task.space == "joint":
+        qA, qB = joint_endpoints(robot, A, B)
+        _joint_kernel(robot.kernel_params(), qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos)
+    else:
+        _operational_kernel(robot.kernel_params(), A, B, s, sd, sdd, w, dr, res, ok, hist, pos)
     energy = EnergyArrays(
         E_c, E_e, E_r, E_bus[:, 0], E_bus[:, 1],
         {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])},
         peak_tau, peak_i, ok,
     )  # fmt: skip
     hists = {name: hist[:, :, m, :] for m, name in enumerate(HISTORY)} if history else {}
+    if history:
+        hists["p"] = pos.transpose(0, 2, 1)
     return PipelineResult(energy, hists, A, B)

@@ -11,11 +11,11 @@ import xarray as xr
 
 from .cases import Paper, load_paper
 from .robots import get_robot
-from .summary import extrema
+from .summary import extrema, tei_summary
 from .sweep import energy_map
 
-#: Keys compared as energies (relative error) and as locations (difference).
-ENERGY_KEYS = ("E_min", "E_max")
+#: Keys compared by relative error; all others (locations) by difference.
+RELATIVE_KEYS = ("E_min", "E_max", "TEI_min", "E_at_tei")
 
 
 @dataclass
@@ -26,6 +26,8 @@ class Row:
     map: str
     ours: dict[str, float]
     paper: dict[str, float]
+    law: str = "trapezoidal"
+    space: str = "operational"
 
     def rel_error(self, key: str) -> float:
         """(ours - paper) / paper for an energy key."""
@@ -35,8 +37,9 @@ class Row:
         """ours - paper for a location key [m or rad]."""
         return self.ours[key] - self.paper[key]
 
-    def location_keys(self) -> list[str]:
-        return [k for k in self.paper if k not in ENERGY_KEYS and k != "reduction"]
+    def compared(self) -> list[str]:
+        """The keys both sides have."""
+        return [k for k in self.paper if k in self.ours]
 
 
 @dataclass
@@ -76,11 +79,12 @@ def reproduce(
     key: str,
     variant: str | None = "paper",
     points: int | None = None,
-    n_samples: int = 150,
+    n_samples: int | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> Reproduction:
     """Compute every map of paper ``key`` and pair its extrema with the published tables.
 
+    ``n_samples`` None uses each case's own number of time samples.
     ``variant="paper"`` uses the reading the paper file names (``paper.variant``);
     None uses the robot's default (physically consistent) model; any other
     string names a variant of the robot's parameter file.
@@ -91,14 +95,20 @@ def reproduce(
     rows: list[Row] = []
     maps: dict[str, xr.Dataset] = {}
     for case_name, case in paper.cases.items():
-        ds = energy_map(robot, case.task(n_samples), **case.grid(points), progress=progress)
+        with_tei = case.summary == "tei"
+        ds = energy_map(
+            robot, case.task(n_samples), **case.grid(points), tei=with_tei, progress=progress
+        )
         ds.attrs["case"] = case_name
         maps[case_name] = ds
-        for ours, published in zip(extrema(ds, panel=case.panels), paper.tables[case.table]):
-            keep = [k for k in published if k != "map"]
-            rows.append(
-                Row(case.table, published["map"], {k: ours[k] for k in keep}, {k: published[k] for k in keep})
-            )
+        ours_rows = [tei_summary(ds)] if with_tei else extrema(ds, panel=case.panels)
+        published_rows = [r for r in paper.tables[case.table] if r.get("case", case_name) == case_name]
+        for ours, published in zip(ours_rows, published_rows):
+            keep = [k for k in published if k not in ("map", "case")]
+            rows.append(Row(
+                case.table, published["map"], {**ours, **{k: ours[k] for k in keep}},
+                {k: published[k] for k in keep}, case.law, case.space,
+            ))  # fmt: skip
     return Reproduction(paper, name or "default", rows, maps)
 
 
@@ -111,6 +121,8 @@ def to_json(reproductions: list[Reproduction], defaults: dict[str, Reproduction]
             {
                 "table": r.table,
                 "map": r.map,
+                "law": r.law,
+                "space": r.space,
                 "variant": rep.variant,
                 "ours": r.ours,
                 "paper": r.paper,

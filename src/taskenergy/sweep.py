@@ -17,6 +17,7 @@ import xarray as xr
 from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS
 from .errors import InputError
 from .robots.base import RobotModel
+from .indexes import LeiForm, trajectory_energy_index
 from .pipeline import run_pipeline
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 
@@ -39,7 +40,8 @@ class PlacementResults:
     """Per-placement results of :func:`evaluate_placements`, n placements.
 
     energy, E_c, E_e, E_r : (n,) [J]; E_c_motor, peak_torque : (n, n_joints)
-    [J, N m]; breakdown : dict of (n,) [J] (or empty); feasible : (n,) bool.
+    [J, N m]; breakdown : dict of (n,) [J] (or empty); feasible : (n,) bool;
+    TEI : (n,) Trajectory Energy Index (or empty).
     """
 
     energy: np.ndarray
@@ -50,6 +52,7 @@ class PlacementResults:
     peak_torque: np.ndarray
     breakdown: dict[str, np.ndarray]
     feasible: np.ndarray
+    TEI: np.ndarray
 
 
 def evaluate_placements(
@@ -58,53 +61,113 @@ def evaluate_placements(
     placement: Callable[[int, int], tuple[np.ndarray, ...]],
     n: int,
     *,
+    energy: bool = True,
     breakdown: bool = False,
+    tei: bool = False,
+    lei: LeiForm = "sqrt",
     chunk: int = DEFAULT_CHUNK,
     progress: Callable[[int], None] | None = None,
 ) -> PlacementResults:
-    """Energy of ``n`` placements, streamed in chunks.
+    """Energy and/or TEI of ``n`` placements, streamed in chunks.
 
     ``placement(start, stop)`` returns the (d, phi, theta, z) arrays, shape
     (stop - start,), of placements ``start`` to ``stop``; ``progress(k)`` is
     called after each chunk with the number of placements done in it.
+    Results not asked for are empty arrays.  A placement is feasible when
+    every quantity computed for it is.
     """
-    n_j = robot.n_joints
+    n_j, m = robot.n_joints, n if energy else 0
     out = PlacementResults(
-        energy=np.empty(n), E_c=np.empty(n), E_e=np.empty(n), E_r=np.empty(n),
-        E_c_motor=np.empty((n, n_j)), peak_torque=np.empty((n, n_j)),
-        breakdown={k: np.empty(n) for k in BREAKDOWN_TERMS} if breakdown else {},
-        feasible=np.empty(n, dtype=bool),
+        energy=np.empty(m), E_c=np.empty(m), E_e=np.empty(m), E_r=np.empty(m),
+        E_c_motor=np.empty((m, n_j)), peak_torque=np.empty((m, n_j)),
+        breakdown={k: np.empty(m) for k in BREAKDOWN_TERMS} if breakdown else {},
+        feasible=np.ones(n, dtype=bool), TEI=np.empty(n if tei else 0),
     )  # fmt: skip
     mode = robot.regeneration
     for start in range(0, n, chunk):
         stop = min(start + chunk, n)
-        e = run_pipeline(robot, task, *placement(start, stop)).energy
         s = slice(start, stop)
-        out.energy[s] = e.drawn(mode)
-        out.E_c[s] = e.E_c.sum(axis=1)
-        out.E_e[s] = e.E_e.sum(axis=1)
-        out.E_r[s] = e.E_r.sum(axis=1)
-        out.E_c_motor[s] = e.E_c
-        out.peak_torque[s] = e.peak_torque
-        out.feasible[s] = e.feasible
-        if breakdown:
-            for k, v in e.breakdown_of(mode).items():
+        where = placement(start, stop)
+        if energy:
+            e = run_pipeline(robot, task, *where).energy
+            out.energy[s] = e.drawn(mode)
+            out.E_c[s] = e.E_c.sum(axis=1)
+            out.E_e[s] = e.E_e.sum(axis=1)
+            out.E_r[s] = e.E_r.sum(axis=1)
+            out.E_c_motor[s] = e.E_c
+            out.peak_torque[s] = e.peak_torque
+            out.feasible[s] &= e.feasible
+            for k, v in (e.breakdown_of(mode) if breakdown else {}).items():
                 out.breakdown[k][s] = v
+        if tei:
+            out.TEI[s], ok = trajectory_energy_index(robot, task, *task.endpoints(*where), lei)
+            out.feasible[s] &= ok
         if progress is not None:
             progress(stop - start)
+    if energy and tei:
+        for arr in (out.energy, out.E_c, out.E_e, out.E_r, out.TEI, *out.breakdown.values()):
+            arr[~out.feasible] = np.nan
     return out
 
 
-def _grid_axes(coords: dict[str, float | np.ndarray]) -> tuple[list[str], dict[str, np.ndarray]]:
-    missing = [k for k in PLACEMENT_VARIABLES if k not in coords]
-    if missing:
-        raise InputError(f"placement needs {missing} as well (values or arrays)")
-    check_placement(**coords)
-    dims = [k for k in DIM_ORDER if np.ndim(coords[k]) == 1]
-    for k in dims:
-        if len(coords[k]) == 0:
-            raise InputError(f"placement.{k}: the grid needs at least one value")
-    return dims, {k: np.asarray(v, dtype=float) for k, v in coords.items()}
+@dataclass(frozen=True)
+class Grid:
+    """A grid of placements: the varying dimensions (in :data:`DIM_ORDER`) and all values."""
+
+    dims: list[str]
+    values: dict[str, np.ndarray]
+
+    @classmethod
+    def build(cls, **coords: float | np.ndarray) -> Grid:
+        missing = [k for k in PLACEMENT_VARIABLES if k not in coords]
+        if missing:
+            raise InputError(f"placement needs {missing} as well (values or arrays)")
+        check_placement(**coords)
+        dims = [k for k in DIM_ORDER if np.ndim(coords[k]) == 1]
+        for k in dims:
+            if len(coords[k]) == 0:
+                raise InputError(f"placement.{k}: the grid needs at least one value")
+        return cls(dims, {k: np.asarray(v, dtype=float) for k, v in coords.items()})
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(self.values[k]) for k in self.dims)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    def placement(self, start: int, stop: int) -> tuple[np.ndarray, ...]:
+        """(d, phi, theta, z) of the flat grid points start..stop, each (stop - start,)."""
+        idx = dict(zip(self.dims, np.unravel_index(np.arange(start, stop), self.shape)))
+        return tuple(
+            self.values[k][idx[k]] if k in idx else np.full(stop - start, self.values[k])
+            for k in ("d", "phi", "theta", "z")
+        )
+
+    def coords(self) -> dict[str, tuple]:
+        """xarray coordinates with units: the dimensions and the fixed values."""
+        out = {k: (k, self.values[k], {"units": PLACEMENT_VARIABLES[k][0]}) for k in self.dims}
+        out |= {k: ((), float(self.values[k]), {"units": PLACEMENT_VARIABLES[k][0]})
+                for k in PLACEMENT_VARIABLES if k not in self.dims}  # fmt: skip
+        return out
+
+
+def _task_attrs(robot: RobotModel, task: SegmentTask) -> dict[str, object]:
+    law = task.law
+    return {
+        "robot": robot.name,
+        "variant": robot.variant or "default",
+        "regeneration": robot.regeneration,
+        "L": task.L,
+        "T": law.T,
+        "t1": law.accel_fraction * law.T,
+        "t3": law.decel_fraction * law.T,
+        "law": law.kind,
+        "space": task.space,
+        "reverse": int(task.reverse),
+        "n_samples": task.n_samples,
+    }
 
 
 def energy_map(
@@ -115,11 +178,14 @@ def energy_map(
     phi: float | np.ndarray,
     theta: float | np.ndarray,
     z: float | np.ndarray,
+    energy: bool = True,
     breakdown: bool = False,
+    tei: bool = False,
+    lei: LeiForm = "sqrt",
     chunk: int = DEFAULT_CHUNK,
     progress: Callable[[int], None] | None = None,
 ) -> xr.Dataset:
-    """Energy map over a grid of placements (Par4 paper, Section 5, Figs. 8-10).
+    """Energy (and TEI) map over a grid of placements (Par4 paper Figs. 8-10, SCARA paper Figs. 6, 8).
 
     Each of ``d`` [m], ``phi`` [rad], ``theta`` [rad], ``z`` [m] is a scalar
     or a 1-D array; the arrays become the map's dimensions, in the order
@@ -129,55 +195,38 @@ def energy_map(
     Returns
     -------
     xarray.Dataset with variables energy, E_c, E_e, E_r (dims of the grid),
-    E_c_motor and peak_torque (grid + motor), feasible, and with
-    ``breakdown=True`` one ``breakdown_<term>`` per energy term.
+    E_c_motor and peak_torque (grid + motor), feasible; with ``breakdown=True``
+    one ``breakdown_<term>`` per energy term; with ``tei=True`` the Trajectory
+    Energy Index ``TEI`` (``energy=False`` computes the TEI alone).
     """
-    dims, values = _grid_axes({"d": d, "phi": phi, "theta": theta, "z": z})
-    shape = tuple(len(values[k]) for k in dims)
-    n = int(np.prod(shape))
-
-    def placement(start: int, stop: int) -> tuple[np.ndarray, ...]:
-        idx = np.unravel_index(np.arange(start, stop), shape)
-        pos = dict(zip(dims, idx))
-        return tuple(
-            values[k][pos[k]] if k in pos else np.full(stop - start, values[k])
-            for k in ("d", "phi", "theta", "z")
-        )
-
+    grid = Grid.build(d=d, phi=phi, theta=theta, z=z)
+    dims, shape, n = grid.dims, grid.shape, grid.size
     res = evaluate_placements(
-        robot, task, placement, n, breakdown=breakdown, chunk=chunk, progress=progress
-    )
-    motor_dims = dims + ["motor"]
-    data = {
-        name: (dims, getattr(res, name).reshape(shape), {"units": "J", "long_name": doc})
-        for name, doc in ENERGY_DOC.items()
-    }
-    data["E_c_motor"] = (motor_dims, res.E_c_motor.reshape(shape + (-1,)),
-                         {"units": "J", "long_name": "consumed energy per motor"})  # fmt: skip
-    data["peak_torque"] = (motor_dims, res.peak_torque.reshape(shape + (-1,)),
-                           {"units": "N m", "long_name": "peak |joint torque| per motor"})  # fmt: skip
-    data["feasible"] = (dims, res.feasible.reshape(shape),
-                        {"long_name": "every sample reachable and non-singular"})  # fmt: skip
+        robot, task, grid.placement, n, energy=energy, breakdown=breakdown, tei=tei, lei=lei,
+        chunk=chunk, progress=progress,
+    )  # fmt: skip
+    data: dict[str, tuple] = {}
+    if energy:
+        data = {
+            name: (dims, getattr(res, name).reshape(shape), {"units": "J", "long_name": doc})
+            for name, doc in ENERGY_DOC.items()
+        }
+        data["E_c_motor"] = (dims + ["motor"], res.E_c_motor.reshape(shape + (-1,)),
+                             {"units": "J", "long_name": "consumed energy per motor"})  # fmt: skip
+        data["peak_torque"] = (dims + ["motor"], res.peak_torque.reshape(shape + (-1,)),
+                               {"units": "N m", "long_name": "peak |joint torque| per motor"})  # fmt: skip
     for k, v in res.breakdown.items():
         data[f"breakdown_{k}"] = (dims, v.reshape(shape), {"units": "J", "long_name": BREAKDOWN_DOC[k]})
-    coords = {k: (k, values[k], {"units": PLACEMENT_VARIABLES[k][0]}) for k in dims}
-    coords |= {k: ((), float(values[k]), {"units": PLACEMENT_VARIABLES[k][0]})
-               for k in PLACEMENT_VARIABLES if k not in dims}  # fmt: skip
+    if tei:
+        data["TEI"] = (dims, res.TEI.reshape(shape), {
+            "units": "kg^0.5" if lei == "sqrt" else "kg",
+            "long_name": "Trajectory Energy Index, time mean of the LEI (SCARA paper, Eq. 7)",
+        })  # fmt: skip
+    data["feasible"] = (dims, res.feasible.reshape(shape),
+                        {"long_name": "every sample reachable and non-singular"})  # fmt: skip
+    coords = grid.coords()
     coords["motor"] = ("motor", list(robot.joint_names))
-    law = task.law
-    attrs = {
-        "robot": robot.name,
-        "variant": robot.variant or "default",
-        "regeneration": robot.regeneration,
-        "L": task.L,
-        "T": law.T,
-        "t1": law.accel_fraction * law.T,
-        "t3": law.decel_fraction * law.T,
-        "law": law.kind,
-        "n_samples": task.n_samples,
-        "n_points": n,
-        "n_infeasible": int(n - res.feasible.sum()),
-    }
+    attrs = _task_attrs(robot, task) | {"n_points": n, "n_infeasible": int(n - res.feasible.sum())}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -214,15 +263,25 @@ class TrajectoryResult:
 def simulate(
     robot: RobotModel, task: SegmentTask, *, d: float, phi: float, theta: float, z: float
 ) -> TrajectoryResult:
-    """Execute one placed task (Par4 paper, Figs. 6-7) and return its histories and energies."""
+    """Execute one placed task (Par4 paper, Figs. 6-7) and return its histories and energies.
+
+    For joint-space planning the end-effector velocity and acceleration are
+    finite differences of the path (the path itself is exact).
+    """
     check_placement(d=d, phi=phi, theta=theta, z=z)
     res = run_pipeline(robot, task, d, phi, theta, z, history=True)
     e, h, mode = res.energy, res.history, robot.regeneration
-    s, sd, sdd = task.law.profile(task.time_grid())
-    delta = res.B[0] - res.A[0]
+    t = task.time_grid()
+    p = h["p"][0]
+    if task.space == "operational":
+        s, sd, sdd = task.law.profile(t)
+        delta = res.B[0] - res.A[0]
+        pd, pdd = sd[:, None] * delta, sdd[:, None] * delta
+    else:
+        pd = np.gradient(p, t, axis=0)
+        pdd = np.gradient(pd, t, axis=0)
     return TrajectoryResult(
-        t=task.time_grid(), p=res.A[0] + s[:, None] * delta, pd=sd[:, None] * delta,
-        pdd=sdd[:, None] * delta, q=h["q"][0], qd=h["qd"][0], qdd=h["qdd"][0], tau=h["tau"][0],
+        t=t, p=p, pd=pd, pdd=pdd, q=h["q"][0], qd=h["qd"][0], qdd=h["qdd"][0], tau=h["tau"][0],
         current=h["current"][0], power=h["power"][0],
         E_c=float(e.E_c.sum()), E_e=float(e.E_e.sum()), E_r=float(e.E_r.sum()),
         energy=float(e.drawn(mode)[0]), E_c_motor=e.E_c[0],

@@ -24,7 +24,7 @@ from pydantic import Field
 
 from .._jit import kernel
 from ..drives import DriveArrays
-from .base import Parameters, RobotModel, operational_trajectory
+from .base import Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia
 
 SQRT2 = np.sqrt(2.0)
 #: Quadrant signs of the motor positions and the leg constants of Eq. 5.
@@ -348,8 +348,110 @@ class Par4Kernel(NamedTuple):
     tol: float
 
 
-# Rows of the scratch buffer used by par4_trajectory.
-_JX, _JQ, _TACT, _TGRAV, _COND = 0, 16, 20, 24, 28
+# Rows of the scratch buffer used by the Par4 hooks: J_X (row-major, 16 rows),
+# J_q, tau_act, tau_gravity (4 each), the J_X condition measure, and for the
+# joint-space hook cos q, sin q and the closure residuals of each leg.
+_JX, _JQ, _TACT, _TGRAV, _COND, _CQ, _SQ, _RES = 0, 16, 20, 24, 28, 29, 33, 37
+
+#: Newton forward kinematics: largest step [m, rad] taken as converged, and
+#: the iteration cap per sample.
+FK_TOL = 1e-13
+FK_ITERATIONS = 40
+
+
+# --------------------------------------------------------------------------
+# Stages shared by the hooks
+# --------------------------------------------------------------------------
+
+
+@kernel
+def leg_pose(k, i, x, y, z, c4, s4):
+    """M_i, N_i of Eq. 5 and dz_i = z + z_e - z_P of Eq. 4 for leg i at the pose
+    (x, y, z, vartheta), ``c4, s4 = cos(vartheta/4), sin(vartheta/4)``."""
+    M, N = ik_offsets(x, y, c4, s4, k.x_P[i], k.y_P[i], SX[i], SY[i], EPS[i], k.dl[i], k.dh[i], k.l, k.h)
+    return M, N, z + k.z_e - k.z_P
+
+
+@kernel
+def leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4):
+    """J_q,ii (Eq. 8) and row i of J_X (Eq. 9) = (r_l,i, j3) of leg i.
+
+    Returns (jq, rlx, rly, rlz, j3); r_l,i = B_i - A_i [m] is also the x, y, z
+    part of the row.
+    """
+    jq, rlx, rly, rlz = actuation_jacobian(cq, sq, M, N, dz, SX[i], SY[i], k.r_u)
+    j3 = platform_jacobian_row(rlx, rly, rlz, SY[i], k.h, c4, s4)[3]
+    return jq, rlx, rly, rlz, j3
+
+
+@kernel
+def _leg_stage(k, i, t, qi, cq, qdi, qddi, jq, rlx, rly, rlz, j3, work, out):
+    """Eq. 11 for leg i at sample t, and the leg's share of the scratch buffer.
+
+    Writes q, qd, qdd and tau_friction to ``out`` and J_X row i, J_q,ii,
+    tau_act and its gravity part to ``work`` for :func:`_platform_stage`.
+    """
+    ta, tg, tf = actuator_torque(cq, qdi, qddi, k.I_eq, k.m_eq, k.g, k.f_s, k.f_v, k.gravity_sign)
+    work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = rlx, rly
+    work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = rlz, j3
+    work[_JQ + i, t], work[_TACT + i, t], work[_TGRAV + i, t] = jq, ta, tg
+    out[0, i, t], out[1, i, t], out[2, i, t], out[5, i, t] = qi, qdi, qddi, tf
+
+
+@kernel
+def _jx_inverse_transposed(work, t):
+    """J_X^-T (row-major 16-tuple) and its condition measure from the J_X rows in ``work``."""
+    return _inverse_transposed(
+        work[0, t], work[1, t], work[2, t], work[3, t], work[4, t], work[5, t],
+        work[6, t], work[7, t], work[8, t], work[9, t], work[10, t], work[11, t],
+        work[12, t], work[13, t], work[14, t], work[15, t],
+    )  # fmt: skip
+
+
+@kernel
+def _platform_stage(k, t, inv, xdd, ydd, zdd, vdd, work, out):
+    """Eqs. 13-15 at sample t: tau and tau_gravity of every leg (``out`` rows 3, 4).
+
+    ``inv`` is J_X^-T (row-major 16-tuple) at this sample, ``xdd .. vdd`` the
+    operational acceleration [m/s^2, rad/s^2]; J_q and tau_act come from
+    ``work`` (written by :func:`_leg_stage`).
+    """
+    (fi0, fi1, fi2, fi3), (fg0, fg1, fg2, fg3) = platform_force(
+        xdd, ydd, zdd, vdd, k.m_inertia, k.m_weight, 0.0, k.g
+    )
+    (pi0, pi1, pi2, pi3), (pg0, pg1, pg2, pg3) = payload_force(xdd, ydd, zdd, vdd, k.m_p, k.I_p, k.g)
+    g0, g1, g2, g3 = fg0 + pg0, fg1 + pg1, fg2 + pg2, fg3 + pg3
+    f0, f1, f2, f3 = fi0 + pi0 + g0, fi1 + pi1 + g1, fi2 + pi2 + g2, fi3 + pi3 + g3
+    for i in range(4):
+        row = (inv[4 * i], inv[4 * i + 1], inv[4 * i + 2], inv[4 * i + 3])
+        jqi = work[_JQ + i, t]
+        out[3, i, t] = total_torque(work[_TACT + i, t], jqi, row, f0, f1, f2, f3)
+        out[4, i, t] = total_torque(work[_TGRAV + i, t], jqi, row, g0, g1, g2, g3)
+
+
+@kernel
+def _actuation_regular(k, work, n):
+    """No serial singularity and every leg in reach: |J_q,ii| >= tol r_u r_l at all samples."""
+    limit = k.tol * k.r_u * k.r_l
+    for i in range(4):
+        for t in range(n):
+            if not abs(work[_JQ + i, t]) >= limit:  # also catches NaN (out of reach)
+                return False
+    return True
+
+
+@kernel
+def _platform_regular(k, work, n):
+    """No parallel singularity: |det J_X| / prod(column norms) >= tol at all samples."""
+    for t in range(n):
+        if not work[_COND, t] >= k.tol:  # also catches NaN
+            return False
+    return True
+
+
+# --------------------------------------------------------------------------
+# The hooks
+# --------------------------------------------------------------------------
 
 
 @kernel
@@ -364,59 +466,189 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
     n = p.shape[1]
     c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
     for i in range(4):
-        sx, sy, eps, dl, dh, x_P, y_P = SX[i], SY[i], EPS[i], k.dl[i], k.dh[i], k.x_P[i], k.y_P[i]
+        sx, sy = SX[i], SY[i]
         for t in range(n):
             xd, yd, zd = pd[0, t], pd[1, t], pd[2, t]
-            dz = p[2, t] + k.z_e - k.z_P
-            M, N = ik_offsets(p[0, t], p[1, t], c4, s4, x_P, y_P, sx, sy, eps, dl, dh, k.l, k.h)
+            M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
             I, L, K = ik_coefficients(M, N, dz, sx, sy, k.r_u, k.r_l)
             qi, cq, sq = joint_angle(I, L, K, k.printed_arcsin, full)
-            jqi, rlx, rly, rlz = actuation_jacobian(cq, sq, M, N, dz, sx, sy, k.r_u)
-            j0, j1, j2, j3 = platform_jacobian_row(rlx, rly, rlz, sy, k.h, c4, s4)
-            qdi = joint_velocity(jqi, j0, j1, j2, j3, xd, yd, zd, vtd)
+            jqi, rlx, rly, rlz, j3 = leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4)
+            qdi = joint_velocity(jqi, rlx, rly, rlz, j3, xd, yd, zd, vtd)
             qddi = joint_acceleration(
                 jqi, rlx, rly, rlz, j3, cq, sq, qdi, sx, sy, k.r_u, k.h, c4, s4,
                 xd, yd, zd, vtd, pdd[0, t], pdd[1, t], pdd[2, t], vtdd,
             )  # fmt: skip
-            ta, tg, tf = actuator_torque(cq, qdi, qddi, k.I_eq, k.m_eq, k.g, k.f_s, k.f_v, k.gravity_sign)
-            work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = j0, j1
-            work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = j2, j3
-            work[_JQ + i, t], work[_TACT + i, t], work[_TGRAV + i, t] = jqi, ta, tg
-            out[0, i, t], out[1, i, t], out[2, i, t], out[5, i, t] = qi, qdi, qddi, tf
-    limit = k.tol * k.r_u * k.r_l
-    for i in range(4):
-        for t in range(n):
-            if not abs(work[_JQ + i, t]) >= limit:  # also catches NaN (out of reach)
-                return False
+            _leg_stage(k, i, t, qi, cq, qdi, qddi, jqi, rlx, rly, rlz, j3, work, out)
+    if not _actuation_regular(k, work, n):
+        return False
     for t in range(n):
-        inv, cond = _inverse_transposed(
-            work[0, t], work[1, t], work[2, t], work[3, t], work[4, t], work[5, t],
-            work[6, t], work[7, t], work[8, t], work[9, t], work[10, t], work[11, t],
-            work[12, t], work[13, t], work[14, t], work[15, t],
-        )  # fmt: skip
-        xdd, ydd, zdd = pdd[0, t], pdd[1, t], pdd[2, t]
-        (fi0, fi1, fi2, fi3), (fg0, fg1, fg2, fg3) = platform_force(
-            xdd, ydd, zdd, vtdd, k.m_inertia, k.m_weight, 0.0, k.g
-        )
-        (pi0, pi1, pi2, pi3), (pg0, pg1, pg2, pg3) = payload_force(xdd, ydd, zdd, vtdd, k.m_p, k.I_p, k.g)
-        g0, g1, g2, g3 = fg0 + pg0, fg1 + pg1, fg2 + pg2, fg3 + pg3
-        f0, f1, f2, f3 = fi0 + pi0 + g0, fi1 + pi1 + g1, fi2 + pi2 + g2, fi3 + pi3 + g3
+        inv, cond = _jx_inverse_transposed(work, t)
         work[_COND, t] = cond
-        for i in range(4):
-            row = (inv[4 * i], inv[4 * i + 1], inv[4 * i + 2], inv[4 * i + 3])
-            jqi = work[_JQ + i, t]
-            out[3, i, t] = total_torque(work[_TACT + i, t], jqi, row, f0, f1, f2, f3)
-            out[4, i, t] = total_torque(work[_TGRAV + i, t], jqi, row, g0, g1, g2, g3)
-    for t in range(n):
-        if not work[_COND, t] >= k.tol:
-            return False
-    return True
+        _platform_stage(k, t, inv, pdd[0, t], pdd[1, t], pdd[2, t], vtdd, work, out)
+    return _platform_regular(k, work, n)
 
 
 @overload(operational_trajectory, inline="always", jit_options={"cache": True, "error_model": "numpy"})
 def _par4_operational_trajectory(k, p, pd, pdd, work, out, full):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, p, pd, pdd, work, out, full: par4_trajectory(k, p, pd, pdd, work, out, full)
+    return None
+
+
+@kernel
+def _jx_solve(inv, work, row, t):
+    """J_X^-1 b for b = work[row:row + 4, t], with ``inv`` = J_X^-T (row-major
+    16-tuple), so (J_X^-1)_{c,i} = inv[4 i + c]."""
+    b0, b1, b2, b3 = work[row, t], work[row + 1, t], work[row + 2, t], work[row + 3, t]
+    return (
+        inv[0] * b0 + inv[4] * b1 + inv[8] * b2 + inv[12] * b3,
+        inv[1] * b0 + inv[5] * b1 + inv[9] * b2 + inv[13] * b3,
+        inv[2] * b0 + inv[6] * b1 + inv[10] * b2 + inv[14] * b3,
+        inv[3] * b0 + inv[7] * b1 + inv[11] * b2 + inv[15] * b3,
+    )
+
+
+@kernel
+def _forward_kinematics_sample(k, t, x, y, z, vt, work):
+    """Newton's method on the closure equations (Eq. 3) in X = (x, y, z, vartheta) at sample t.
+
+    The joint angles enter through ``work[_CQ + i, t], work[_SQ + i, t]``
+    (cos q_i, sin q_i).  The residual r_i = |B_i - A_i|^2 - r_l^2 has the
+    gradient 2 (row i of J_X) in X (Eqs. 1, 9), so the step is
+    dX = -J_X^-1 r / 2.  Starts from (x, y, z, vt); stops once the largest
+    step is at most FK_TOL [m or rad].
+
+    Returns (converged, x, y, z, vt, J_X^-T, cond).  On return ``work`` holds
+    J_X and J_q (Eqs. 8-9) of the last iterate, at most FK_TOL from the
+    solution.
+    """
+    for _ in range(FK_ITERATIONS):
+        c4, s4 = np.cos(0.25 * vt), np.sin(0.25 * vt)
+        for i in range(4):
+            M, N, dz = leg_pose(k, i, x, y, z, c4, s4)
+            jq, rlx, rly, rlz, j3 = leg_jacobians(k, i, work[_CQ + i, t], work[_SQ + i, t], M, N, dz, c4, s4)
+            work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = rlx, rly
+            work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = rlz, j3
+            work[_JQ + i, t] = jq
+            work[_RES + i, t] = rlx * rlx + rly * rly + rlz * rlz - k.r_l * k.r_l
+        inv, cond = _jx_inverse_transposed(work, t)
+        ex, ey, ez, ev = _jx_solve(inv, work, _RES, t)
+        dx, dy, dzz, dv = -0.5 * ex, -0.5 * ey, -0.5 * ez, -0.5 * ev
+        x, y, z, vt = x + dx, y + dy, z + dzz, vt + dv
+        step = max(max(abs(dx), abs(dy)), max(abs(dzz), abs(dv)))
+        if step <= FK_TOL:
+            return True, x, y, z, vt, inv, cond
+        if not step < 1.0:  # diverging, NaN (out of reach) or singular
+            break
+    return False, x, y, z, vt, inv, cond
+
+
+@kernel
+def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
+    """Forward kinematics and inverse dynamics (Eqs. 3, 7-15) along one joint-space trajectory.
+
+    q, qd, qdd : (4, n) [rad, rad/s, rad/s^2].  Per sample: the pose X =
+    (x, y, z, vartheta) by Newton on Eq. 3 (warm-started from the previous
+    sample, the first from (0, 0, -0.9, 0)); the operational velocity
+    Xd = J_X^-1 J_q qd (Eq. 7) and acceleration from Eq. 10 rearranged,
+    J_X Xdd = J_q qdd + Jd_q qd - Jd_X Xd, whose velocity terms are
+    J_q times :func:`joint_acceleration` at Xdd = 0; then Eqs. 11-15 with
+    the actual vartheta, its rate and acceleration (the fourth joint moves
+    the end-effector rotation in joint-space planning).
+
+    Writes ``pos`` (3, n) = (x, y, z) [m] and ``out`` (6, 4, n) (rows q, qd,
+    qdd copied, tau, tau_gravity, tau_friction).  Returns False where Newton
+    does not converge (out of reach) or J_q, J_X is singular (the tolerances
+    of :func:`par4_trajectory`).
+    """
+    n = q.shape[1]
+    x, y, z, vt = 0.0, 0.0, -0.9, 0.0
+    for t in range(n):
+        for i in range(4):
+            work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
+        ok, x, y, z, vt, inv, cond = _forward_kinematics_sample(k, t, x, y, z, vt, work)
+        if not ok:
+            return False
+        work[_COND, t] = cond
+        pos[0, t], pos[1, t], pos[2, t] = x, y, z
+        # Eq. 7: J_X Xd = J_q qd
+        for i in range(4):
+            work[_RES + i, t] = work[_JQ + i, t] * qd[i, t]
+        xd, yd, zd, vd = _jx_solve(inv, work, _RES, t)
+        # Eq. 10: J_X Xdd = J_q (qdd - a0), a0 = joint_acceleration at Xdd = 0
+        c4, s4 = np.cos(0.25 * vt), np.sin(0.25 * vt)
+        for i in range(4):
+            a0 = joint_acceleration(
+                work[_JQ + i, t], work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t],
+                work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t], work[_CQ + i, t],
+                work[_SQ + i, t], qd[i, t], SX[i], SY[i], k.r_u, k.h, c4, s4,
+                xd, yd, zd, vd, 0.0, 0.0, 0.0, 0.0,
+            )  # fmt: skip
+            work[_RES + i, t] = work[_JQ + i, t] * (qdd[i, t] - a0)
+        xdd, ydd, zdd, vdd = _jx_solve(inv, work, _RES, t)
+        for i in range(4):
+            _leg_stage(
+                k, i, t, q[i, t], work[_CQ + i, t], qd[i, t], qdd[i, t], work[_JQ + i, t],
+                work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t], work[_JX + 4 * i + 2, t],
+                work[_JX + 4 * i + 3, t], work, out,
+            )  # fmt: skip
+        _platform_stage(k, t, inv, xdd, ydd, zdd, vdd, work, out)
+    return _actuation_regular(k, work, n) and _platform_regular(k, work, n)
+
+
+@overload(joint_trajectory, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+def _par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
+    if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
+        return lambda k, q, qd, qdd, work, out, pos, full: par4_joint_trajectory(
+            k, q, qd, qdd, work, out, pos, full
+        )
+    return None
+
+
+@kernel
+def par4_task_inertia(k, p, q, have_q, work, G):
+    """Operational inertia in the x-y plane: SCARA paper, Eq. 3 (G = J^-T M J^-1),
+    applied to the Par4 lumped-mass model.
+
+    With vartheta = 0 and its rate zero, qd = A pd with A = J_q^-1 J_X[:, 0:3]
+    (Eq. 7, 4 x 3), and the kinetic energy of the model (Eqs. 11, 13, 14) is
+    1/2 qd^T I_eq qd + 1/2 (m_inertia + m_p) |pd|^2, so
+    G_xyz = I_eq A^T A + (m_inertia + m_p) I_3.
+
+    p : (3, n) [m]; q : (4, n) joint positions if ``have_q``, else filled by
+    inverse kinematics (Eq. 6).  Writes G (3, n) = (G_xx, G_xy, G_yy) [kg];
+    returns False where any sample is out of reach or singular (the
+    tolerances of :func:`par4_trajectory`).
+    """
+    n = p.shape[1]
+    c4, s4 = 1.0, 0.0
+    m = k.m_inertia + k.m_p
+    for t in range(n):
+        gxx, gxy, gyy = 0.0, 0.0, 0.0
+        for i in range(4):
+            M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
+            if have_q:
+                cq, sq = np.cos(q[i, t]), np.sin(q[i, t])
+            else:
+                I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], k.r_u, k.r_l)
+                q[i, t], cq, sq = joint_angle(I, L, K, k.printed_arcsin, True)
+            jq, rlx, rly, rlz, j3 = leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4)
+            work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = rlx, rly
+            work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = rlz, j3
+            work[_JQ + i, t] = jq
+            ax, ay = rlx / jq, rly / jq  # row i of A, x and y columns
+            gxx += ax * ax
+            gxy += ax * ay
+            gyy += ay * ay
+        G[0, t], G[1, t], G[2, t] = k.I_eq * gxx + m, k.I_eq * gxy, k.I_eq * gyy + m
+        work[_COND, t] = _jx_inverse_transposed(work, t)[1]
+    return _actuation_regular(k, work, n) and _platform_regular(k, work, n)
+
+
+@overload(task_inertia, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+def _par4_task_inertia(k, p, q, have_q, work, G):
+    if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
+        return lambda k, p, q, have_q, work, G: par4_task_inertia(k, p, q, have_q, work, G)
     return None
 
 

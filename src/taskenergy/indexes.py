@@ -1,0 +1,123 @@
+"""Inertia-ellipsoid energy indexes: the Local and Trajectory Energy Indexes (SCARA paper).
+
+G = J^-T M J^-1 is the operational-space inertia (Eq. 3); its ellipse
+v^T G v = 1 has semi-axes a = 1/sqrt(lambda_1) >= b = 1/sqrt(lambda_2).  The
+LEI of a direction of motion u is 1/|P - E| with E where u meets the ellipse
+(Eq. 6), which equals sqrt(u^T G u) (Eq. 11 in closed form); the TEI is its
+time mean along a trajectory (Eq. 7).  Generic over robots: each robot
+provides G through its :func:`~taskenergy.robots.base.task_inertia` hook.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from ._jit import kernel
+from .energy import trapezoid_weights
+from .robots.base import WORK_ROWS, RobotModel, task_inertia
+from .tasks import SegmentTask
+
+#: "sqrt": LEI = 1/|P - E| = sqrt(u^T G u) [sqrt(kg)], the geometry of Eq. 6;
+#: "square": u^T G u [kg], the text's "square of the eigenvalues" reading.
+LeiForm = Literal["sqrt", "square"]
+
+
+@kernel
+def ellipse_axes(Gxx, Gxy, Gyy):
+    """Semi-axes a >= b [1/sqrt(kg)] and major-axis angle phi [rad] of v^T G v = 1.
+
+    SCARA paper, Section 2.1-2.2: a = 1/sqrt(lambda_1), b = 1/sqrt(lambda_2)
+    for the eigenvalues lambda_1 <= lambda_2 of G, phi = atan(v_1y / v_1x) of
+    the eigenvector of lambda_1.
+    """
+    mean = 0.5 * (Gxx + Gyy)
+    rad = np.sqrt(0.25 * (Gxx - Gyy) ** 2 + Gxy * Gxy)
+    lam1, lam2 = mean - rad, mean + rad
+    phi = 0.5 * np.arctan2(-2.0 * Gxy, Gyy - Gxx)
+    return 1.0 / np.sqrt(lam1), 1.0 / np.sqrt(lam2), phi
+
+
+@kernel
+def lei_ellipse(a, b, phi, theta):
+    """Local Energy Index from the ellipse axes: SCARA paper, Eqs. 8-11.
+
+    LEI = [a^2 cos^2 beta + b^2 sin^2 beta]^(-1/2), beta = atan(a/b tan(theta - phi))
+    (Eq. 10), for motion in direction theta [rad].  Minimum 1/a at theta = phi.
+    """
+    beta = np.arctan(a / b * np.tan(theta - phi))
+    return 1.0 / np.sqrt(a * a * np.cos(beta) ** 2 + b * b * np.sin(beta) ** 2)
+
+
+@kernel
+def lei_quadratic(Gxx, Gxy, Gyy, ux, uy):
+    """Local Energy Index 1/|P - E| = sqrt(u^T G u) for a unit direction u: SCARA paper, Eq. 6.
+
+    E = u / sqrt(u^T G u) is where u meets the ellipse v^T G v = 1; this is
+    Eq. 11 without the trigonometry.
+    """
+    return np.sqrt(Gxx * ux * ux + 2.0 * Gxy * ux * uy + Gyy * uy * uy)
+
+
+@kernel
+def _tei_kernel(robot, P, Q, have_q, U, w, square, tei, ok):
+    n_p, n_t = P.shape[0], P.shape[2]
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    G = np.zeros((3, n_t))
+    span = w.sum()
+    for a in range(n_p):
+        ok[a] = task_inertia(robot, P[a], Q[a], have_q, work, G)
+        if not ok[a]:
+            tei[a] = np.nan
+            continue
+        acc = 0.0
+        for k in range(n_t):
+            lei = lei_quadratic(G[0, k], G[1, k], G[2, k], U[a, 0, k], U[a, 1, k])
+            acc += w[k] * (lei * lei if square else lei)
+        tei[a] = acc / span  # Eq. 7: time mean of the LEI
+
+
+def trajectory_energy_index(
+    robot: RobotModel,
+    task: SegmentTask,
+    A: np.ndarray,
+    B: np.ndarray,
+    lei: LeiForm = "sqrt",
+) -> tuple[np.ndarray, np.ndarray]:
+    """TEI of tasks from A to B (n, 3) [m]: SCARA paper, Eq. 7.
+
+    The direction of motion is the path tangent at every sample, rest
+    included (t0, tf).  In joint space the path is the end-effector image of
+    the straight joint-space line (forward kinematics), and its tangent comes
+    from central differences along the samples.
+
+    Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
+    """
+    t = task.time_grid()
+    s, _, _ = task.law.profile(t)
+    n, n_t = A.shape[0], t.size
+    if task.space == "joint":
+        qA, qB = robot.inverse_kinematics(A), robot.inverse_kinematics(B)
+        Q = qA[:, None, :] + s[None, :, None] * (qB - qA)[:, None, :]
+        P = robot.forward_kinematics(Q)
+        tangent = np.gradient(P, axis=1)
+        Q = np.ascontiguousarray(Q.transpose(0, 2, 1))
+    else:
+        P = A[:, None, :] + s[None, :, None] * (B - A)[:, None, :]
+        tangent = np.broadcast_to((B - A)[:, None, :], P.shape)
+        Q = np.zeros((n, robot.n_joints, n_t))
+    norm = np.linalg.norm(tangent[..., :2], axis=-1, keepdims=True)
+    U = np.ascontiguousarray((tangent[..., :2] / norm).transpose(0, 2, 1))
+    P = np.ascontiguousarray(P.transpose(0, 2, 1))
+    tei = np.empty(n)
+    ok = np.zeros(n, dtype=np.bool_)
+    w = trapezoid_weights(t)
+    bad = ~np.all(np.isfinite(Q), axis=(1, 2)) | ~np.all(np.isfinite(U), axis=(1, 2))
+    Q[bad] = 0.0
+    U[bad] = 0.0
+    P[bad] = 0.0
+    _tei_kernel(robot.kernel_params(), P, Q, task.space == "joint", U, w, lei == "square", tei, ok)
+    ok &= ~bad
+    tei[~ok] = np.nan
+    return tei, ok
