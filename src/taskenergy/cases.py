@@ -24,7 +24,8 @@ class Case:
 
     values : placement variable -> a fixed value, or a (low, high) range.
     panels : the ranged variable that gets one map per value (or None), with
-        ``n_panels`` values; every other range gets ``points`` values.
+        ``n_panels`` values; every other range gets ``points`` values (an int,
+        or a dict variable -> int).
     """
 
     name: str
@@ -34,7 +35,7 @@ class Case:
     values: dict[str, float | tuple[float, float]]
     panels: str | None
     n_panels: int
-    points: int
+    points: int | dict[str, int]
     table: str | None
     reverse: bool = False
     law: str = "trapezoidal"
@@ -61,7 +62,8 @@ class Case:
         out: dict[str, float | np.ndarray] = {}
         for name, v in self.values.items():
             if isinstance(v, tuple):
-                n = self.n_panels if name == self.panels else (points or self.points)
+                own = self.points[name] if isinstance(self.points, dict) else self.points
+                n = self.n_panels if name == self.panels else (points or own)
                 out[name] = np.linspace(v[0], v[1], n)
             else:
                 out[name] = float(v)

@@ -69,18 +69,6 @@ def sample_power(qd, tau, K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen):
     return electric_power(v, i, eta_d, regen), i, R * i * i, tau_m * qd_m, v * i
 
 
-def trapezoid_weights(t: np.ndarray) -> np.ndarray:
-    """Quadrature weights [s] of the trapezoidal rule on the time grid ``t`` (n,).
-
-    The integrals of Par4 paper, Eq. 20 are ``E = sum_k w_k P(t_k)``.
-    """
-    dt = np.diff(t)
-    w = np.zeros_like(t)
-    w[:-1] += dt / 2
-    w[1:] += dt / 2
-    return w
-
-
 @dataclass
 class EnergyArrays:
     """Per-trajectory energies of n placements (Par4 paper, Eq. 20).

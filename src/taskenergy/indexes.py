@@ -15,7 +15,6 @@ from typing import Literal
 import numpy as np
 
 from ._jit import kernel
-from .energy import trapezoid_weights
 from .robots.base import WORK_ROWS, RobotModel, task_inertia
 from .tasks import SegmentTask
 
@@ -94,14 +93,13 @@ def trajectory_energy_index(
 
     Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
     """
-    t = task.time_grid()
-    s, _, _ = task.law.profile(t)
+    t, s, _, _, w = task.law.sample(task.n_samples)
     n, n_t = A.shape[0], t.size
     if task.space == "joint":
         qA, qB = robot.inverse_kinematics(A), robot.inverse_kinematics(B)
         Q = qA[:, None, :] + s[None, :, None] * (qB - qA)[:, None, :]
         P = robot.forward_kinematics(Q)
-        tangent = np.gradient(P, axis=1)
+        tangent = np.gradient(P, axis=1)  # duplicated phase-boundary nodes are one-sided here
         Q = np.ascontiguousarray(Q.transpose(0, 2, 1))
     else:
         P = A[:, None, :] + s[None, :, None] * (B - A)[:, None, :]
@@ -112,7 +110,6 @@ def trajectory_energy_index(
     P = np.ascontiguousarray(P.transpose(0, 2, 1))
     tei = np.empty(n)
     ok = np.zeros(n, dtype=np.bool_)
-    w = trapezoid_weights(t)
     bad = ~np.all(np.isfinite(Q), axis=(1, 2)) | ~np.all(np.isfinite(U), axis=(1, 2))
     Q[bad] = 0.0
     U[bad] = 0.0

@@ -6,12 +6,23 @@ path (a straight line in operational space here).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .errors import describe_validation_error
+from .errors import InputError, describe_validation_error
+
+
+class Samples(NamedTuple):
+    """A sampled motion law: times t [s], s [-], ds/dt [1/s], d2s/dt2 [1/s^2]
+    and trapezoidal quadrature weights w [s], each of shape (n,)."""
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    w: np.ndarray
 
 
 class MotionLaw(BaseModel):
@@ -53,9 +64,44 @@ class MotionLaw(BaseModel):
         except ValidationError as exc:
             raise describe_validation_error(exc, "motion") from None
 
+    def phases(self) -> list[tuple[float, float]]:
+        """Intervals [s] inside which the acceleration is smooth (it may jump between them)."""
+        if self.kind != "trapezoidal":
+            return [(0.0, self.T)]
+        t1, t2 = self.accel_fraction * self.T, (1.0 - self.decel_fraction) * self.T
+        edges = [0.0, t1, t2, self.T]
+        return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b - a > 1e-12 * self.T]
+
+    def sample(self, n_samples: int) -> Samples:
+        """Time samples of the law with quadrature weights for the integrals of Eq. 20.
+
+        Each phase of :meth:`phases` gets its own uniform grid (at least 2
+        nodes, about in proportion to its duration); a node on a phase
+        boundary appears twice, once with each one-sided acceleration, so the
+        trapezoidal rule integrates every phase separately and stays second
+        order although the acceleration jumps.
+        """
+        phases = self.phases()
+        lengths = np.array([b - a for a, b in phases])
+        counts = np.maximum(2, np.round(n_samples * lengths / self.T).astype(int))
+        counts[np.argmax(counts)] += n_samples - counts.sum()
+        if counts.min() < 2:
+            raise InputError(f"task.n_samples = {n_samples}: need at least {2 * len(phases)} for this law")
+        parts = []
+        for (a, b), m in zip(phases, counts):
+            t = np.linspace(a, b, m)
+            s, sd, _ = self.profile(t)
+            eps = 1e-9 * (b - a)
+            _, _, sdd = self.profile(np.clip(t, a + eps, b - eps))  # one-sided inside the phase
+            w = np.zeros(m)
+            w[:-1] += np.diff(t) / 2
+            w[1:] += np.diff(t) / 2
+            parts.append((t, s, sd, sdd, w))
+        return Samples(*(np.concatenate(arrays) for arrays in zip(*parts)))
+
     def time_grid(self, n_samples: int) -> np.ndarray:
-        """Uniform time samples [s], shape (n_samples,), from 0 to T inclusive."""
-        return np.linspace(0.0, self.T, n_samples)
+        """Time samples [s], shape (n_samples,), from 0 to T (see :meth:`sample`)."""
+        return self.sample(n_samples).t
 
     def profile(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s [-], ds/dt [1/s], d2s/dt2 [1/s^2] at times ``t`` (n,)."""

@@ -7,7 +7,7 @@ kinematics of the end points), calls the robot's compiled hook
 (:func:`~taskenergy.robots.base.operational_trajectory` or
 :func:`~taskenergy.robots.base.joint_trajectory`), runs each joint's drive
 chain (:func:`~taskenergy.energy.sample_power`) and integrates with the
-trapezoidal rule.  Nothing of size (placements x samples) is allocated unless
+trapezoidal rule phase by phase (see :meth:`MotionLaw.sample`).  Nothing of size (placements x samples) is allocated unless
 per-sample histories are asked for.
 """
 
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import kernel
-from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power, trapezoid_weights
+from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
 from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, operational_trajectory
 from .tasks import SegmentTask
 
@@ -171,8 +171,7 @@ def run_pipeline(
 ) -> PipelineResult:
     """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,)."""
     A, B = task.endpoints(d, phi, theta, z)
-    t = task.time_grid()
-    s, sd, sdd = task.law.profile(t)
+    t, s, sd, sdd, w = task.law.sample(task.n_samples)
     n, n_j = A.shape[0], robot.n_joints
     E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))
     E_bus, parts = np.zeros((n, 2)), np.zeros((n, N_PARTS))
@@ -183,7 +182,6 @@ def run_pipeline(
     pos = np.zeros((n, 3, t.size) if history else (0, 3, 0))
     dv = robot.drive()
     dr = (dv.K_r, dv.eta_r, dv.gear_printed, dv.K_t, dv.K_e, dv.R, dv.eta_d, dv.regen_factor)
-    w = trapezoid_weights(t)
     if task.space == "joint":
         qA, qB = joint_endpoints(robot, A, B)
         _joint_kernel(robot.kernel_params(), qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos)

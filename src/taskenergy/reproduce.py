@@ -72,7 +72,26 @@ def _par4_claims(rows: list[Row]) -> list[tuple[str, bool]]:
     ]  # fmt: skip
 
 
-CLAIMS: dict[str, Callable[[list[Row]], list[tuple[str, bool]]]] = {"par4": _par4_claims}
+def _scara_claims(rows: list[Row]) -> list[tuple[str, bool]]:
+    out = []
+    for r in rows:
+        e_ok = abs(r.rel_error("E_min")) <= 0.05
+        loc = abs(r.difference("theta_min")) <= 0.06 and abs(r.difference("d_min")) <= 0.02
+        tei = abs(r.difference("theta_tei")) <= 0.08 and abs(r.difference("d_tei")) <= 0.03
+        out += [
+            (f"{r.map}: E_min within 5 % of Table 2 ({100 * r.rel_error('E_min'):+.1f} %)", e_ok),
+            (f"{r.map}: energy minimum within 0.06 rad, 0.02 m of Table 2", loc),
+            (f"{r.map}: TEI minimum within 0.08 rad, 0.03 m of Table 2", tei),
+            (f"{r.map}: energy at the TEI minimum within 1 % of E_min ({r.ours['excess']:+.2f} %)",
+             r.ours["excess"] <= 1.0),
+        ]  # fmt: skip
+    return out
+
+
+CLAIMS: dict[str, Callable[[list[Row]], list[tuple[str, bool]]]] = {
+    "par4": _par4_claims,
+    "scara": _scara_claims,
+}
 
 
 def reproduce(

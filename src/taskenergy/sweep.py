@@ -139,7 +139,8 @@ class Grid:
 
     def placement(self, start: int, stop: int) -> tuple[np.ndarray, ...]:
         """(d, phi, theta, z) of the flat grid points start..stop, each (stop - start,)."""
-        idx = dict(zip(self.dims, np.unravel_index(np.arange(start, stop), self.shape)))
+        flat = np.arange(start, stop)
+        idx = dict(zip(self.dims, np.unravel_index(flat, self.shape))) if self.dims else {}
         return tuple(
             self.values[k][idx[k]] if k in idx else np.full(stop - start, self.values[k])
             for k in ("d", "phi", "theta", "z")
@@ -271,10 +272,9 @@ def simulate(
     check_placement(d=d, phi=phi, theta=theta, z=z)
     res = run_pipeline(robot, task, d, phi, theta, z, history=True)
     e, h, mode = res.energy, res.history, robot.regeneration
-    t = task.time_grid()
+    t, s, sd, sdd, _ = task.law.sample(task.n_samples)
     p = h["p"][0]
     if task.space == "operational":
-        s, sd, sdd = task.law.profile(t)
         delta = res.B[0] - res.A[0]
         pd, pdd = sd[:, None] * delta, sdd[:, None] * delta
     else:

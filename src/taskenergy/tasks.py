@@ -68,7 +68,7 @@ class SegmentTask(BaseModel):
         A, B : arrays, shape (n, 3) [m].  Returns p, pd, pdd, each of shape
         (n, n_samples, 3) [m, m/s, m/s^2].
         """
-        s, sd, sdd = self.law.profile(self.time_grid())
+        _, s, sd, sdd, _ = self.law.sample(self.n_samples)
         delta = (B - A)[:, None, :]
         p = A[:, None, :] + s[None, :, None] * delta
         return p, sd[None, :, None] * delta, sdd[None, :, None] * delta

@@ -1,0 +1,84 @@
+"""Motion law (Par4 paper, Section 4) and task placement (Eq. 21)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from taskenergy.motion import MotionLaw, trapezoidal_profile
+from taskenergy.tasks import SegmentTask, segment_endpoints
+
+
+@pytest.mark.parametrize("fractions", [(1 / 3, 1 / 3), (0.2, 0.5), (0.5, 0.5), (0.1, 0.1)])
+def test_trapezoidal_profile_is_a_rest_to_rest_law(fractions):
+    """s: 0 -> 1, sd continuous, sd = ds/dt, sdd = dsd/dt inside the phases, cruise
+    speed 1 / (T - (t1 + t3)/2), accelerations v/t1 and -v/t3."""
+    T = 0.15
+    law = MotionLaw(T=T, accel_fraction=fractions[0], decel_fraction=fractions[1])
+    t1, t3 = fractions[0] * T, fractions[1] * T
+    s, sd, sdd = law.profile(np.array([0.0, T]))
+    np.testing.assert_allclose(s, [0.0, 1.0], atol=1e-15)
+    np.testing.assert_allclose(sd, [0.0, 0.0], atol=1e-12)
+    # derivatives inside each phase (central differences, exact for quadratics)
+    v = 1.0 / (T - 0.5 * (t1 + t3))
+    h = 1e-6
+    for tm, acc in [(0.5 * t1, v / t1), (T - 0.5 * t3, -v / t3)] + ([(0.5 * (t1 + T - t3), 0.0)] if t1 + t3 < T else []):
+        s3, sd3, sdd3 = law.profile(np.array([tm - h, tm, tm + h]))
+        assert (s3[2] - s3[0]) / (2 * h) == pytest.approx(sd3[1], rel=1e-8, abs=1e-8)
+        assert (sd3[2] - sd3[0]) / (2 * h) == pytest.approx(sdd3[1], rel=1e-7, abs=1e-6)
+        assert sdd3[1] == pytest.approx(acc, rel=1e-12, abs=1e-12)
+    # sd continuous across the boundaries, peak = cruise speed
+    tb = np.array([t1, T - t3])
+    lo, hi = law.profile(tb - 1e-9)[1], law.profile(tb + 1e-9)[1]
+    np.testing.assert_allclose(lo, hi, rtol=1e-6)
+    s_all, sd_all, _ = law.profile(np.linspace(0, T, 2001))
+    assert sd_all.max() == pytest.approx(v, rel=1e-12)
+    assert np.all(np.diff(s_all) >= 0)
+    # the speed integrates to the displacement
+    assert np.trapezoid(sd_all, dx=T / 2000) == pytest.approx(1.0, rel=1e-6)
+
+
+def test_paper_law_values():
+    """T = 0.15 s, t1 = t3 = T/3: cruise at 1.5 L/T, acceleration 1.5 / t1 / T."""
+    law = MotionLaw()
+    assert law.T == 0.15 and law.accel_fraction == pytest.approx(1 / 3)
+    _, sd, sdd = trapezoidal_profile(np.array([0.02, 0.075]), 0.15, 0.05, 0.05)
+    assert sd[1] == pytest.approx(10.0)  # 1/(0.15 - 0.05) [1/s]
+    assert sdd[0] == pytest.approx(200.0)  # 10 / 0.05 [1/s^2]
+
+
+def test_segment_endpoints_geometry():
+    """Eq. 21: |B - A| = L, midpoint C at distance d and angle phi, direction at
+    angle theta from OC, same height z."""
+    rng = np.random.default_rng(5)
+    n, L = 50, 0.2
+    d, phi, theta, z = rng.uniform(0.01, 0.6, n), rng.uniform(-3, 3, n), rng.uniform(-3, 3, n), rng.uniform(-1.2, -0.7, n)
+    A, B = segment_endpoints(d, phi, theta, z, L)
+    assert A.shape == B.shape == (n, 3)
+    np.testing.assert_allclose(np.linalg.norm(B - A, axis=-1), L, rtol=1e-12)
+    C = 0.5 * (A + B)
+    np.testing.assert_allclose(np.hypot(C[:, 0], C[:, 1]), d, rtol=1e-12)
+    np.testing.assert_allclose(np.arctan2(C[:, 1], C[:, 0]), np.angle(np.exp(1j * phi)), atol=1e-12)
+    np.testing.assert_allclose(A[:, 2], z) and np.testing.assert_allclose(B[:, 2], z)
+    u = (B - A)[:, :2] / L
+    oc = C[:, :2] / d[:, None]
+    cos_t = np.sum(u * oc, -1)
+    sin_t = oc[:, 0] * u[:, 1] - oc[:, 1] * u[:, 0]
+    np.testing.assert_allclose(cos_t, np.cos(theta), atol=1e-12)
+    np.testing.assert_allclose(sin_t, np.sin(theta), atol=1e-12)
+
+
+def test_operational_trajectory_is_the_straight_line(law):
+    task = SegmentTask(L=0.15, law=law, n_samples=31)
+    A = np.array([[0.1, 0.0, -0.9]])
+    B = np.array([[0.1, 0.15, -0.9]])
+    p, pd, pdd = task.operational_trajectory(A, B)
+    assert p.shape == pd.shape == pdd.shape == (1, 31, 3)
+    np.testing.assert_allclose(p[0, 0], A[0]) and np.testing.assert_allclose(p[0, -1], B[0], atol=1e-15)
+    # on the line, velocity and acceleration along it
+    rel = p[0] - A[0]
+    np.testing.assert_allclose(np.cross(rel, B[0] - A[0]), 0, atol=1e-15)
+    np.testing.assert_allclose(np.cross(pd[0], B[0] - A[0]), 0, atol=1e-15)
+    np.testing.assert_allclose(np.cross(pdd[0], B[0] - A[0]), 0, atol=1e-12)
+    t = task.time_grid()
+    assert t[0] == 0 and t[-1] == pytest.approx(law.T) and len(t) == 31
