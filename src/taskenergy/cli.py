@@ -373,3 +373,156 @@ def _write_reproduction(out: Path, reps: list[Any], summary: list[str]) -> None:
     record.print("\n".join(summary))
     (out / "tables.txt").write_text(record.export_text())
     console.print(f"wrote tables.txt, NetCDF maps and PNG figures to {out}/")
+
+
+def _parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
+    out = {}
+    for item in items or []:
+        name, sep, rng = item.partition("=")
+        lo, sep2, hi = rng.partition(":")
+        try:
+            if not (sep and sep2):
+                raise ValueError
+            out[name.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise InputError(f"--bounds {item!r}: expected NAME=LOW:HIGH (SI units)") from None
+    return out
+
+
+def _case_problem(
+    robot: str, case: str | None, bounds: list[str] | None, fix: list[str] | None
+) -> tuple[Any, dict[str, tuple[float, float]], dict[str, float]]:
+    """The case (default: the robot paper's first) and its ranges as bounds, overridden."""
+    cases = cases_for(robot)
+    if case is not None and case not in cases:
+        raise InputError(f"--case {case!r}: allowed {sorted(cases)} for robot {robot!r}")
+    c = cases[case] if case else _default_case(robot)
+    b = {k: v for k, v in c.values.items() if isinstance(v, tuple)}
+    f = {k: float(v) for k, v in c.values.items() if not isinstance(v, tuple)}
+    b |= _parse_bounds(bounds)
+    for item in fix or []:
+        name, _, value = item.partition("=")
+        f[name.strip()] = float(value)
+        b.pop(name.strip(), None)
+    for name in b:
+        f.pop(name, None)
+    return c, b, f
+
+
+BoundsOpt = Annotated[Optional[list[str]], typer.Option("--bounds", help="free variable NAME=LOW:HIGH (d, phi, theta, z, T, accel_fraction)")]
+FixOpt = Annotated[Optional[list[str]], typer.Option("--fix", help="fixed placement variable NAME=VALUE")]
+CaseOpt = Annotated[Optional[str], typer.Option(help="paper case whose ranges are the default bounds")]
+
+
+@app.command()
+def optimize(
+    robot: RobotArg,
+    case: CaseOpt = None,
+    bounds: BoundsOpt = None,
+    fix: FixOpt = None,
+    objective: Annotated[str, typer.Option(help="energy, or tei (search on the TEI, polish on energy)")] = "energy",
+    measure: Annotated[str, typer.Option(help="energy (the robot's regeneration mode), E_c, E_e or E_bus")] = "energy",
+    seed: Annotated[int, typer.Option(help="random seed (same seed, same answer)")] = 0,
+    tolerance: Annotated[float, typer.Option(help="near-optimal band above the optimum, relative")] = 0.02,
+    law: LawOpt = None,
+    space: SpaceOpt = None,
+    samples: SamplesOpt = None,
+    variant: VariantOpt = None,
+    set_: SetOpt = None,
+    json_file: Annotated[Optional[Path], typer.Option("--json", help="write the optimum as JSON")] = None,
+    plot: Annotated[Optional[Path], typer.Option(help="write a map around the optimum with the near-optimal region")] = None,
+) -> None:
+    """Minimum-energy placement of a task over continuous bounds (differential evolution + polish)."""
+    from time import perf_counter
+
+    from .optimize import optimize_placement
+
+    try:
+        r = _robot(robot, variant, set_)
+        c, b, f = _case_problem(robot, case, bounds, fix)
+        task = c.task(samples, law, space)
+        t0 = perf_counter()
+        res = optimize_placement(r, task, b, f, objective=objective, measure=measure, seed=seed, tolerance=tolerance)  # type: ignore[arg-type]
+        wall = perf_counter() - t0
+    except InputError as exc:
+        _fail(exc)
+    e = run_placement(r, task, res.optimum)
+    table = Table("quantity", "value", title=f"{robot}: minimum-{res.measure} placement ({task.law.kind}, {task.space} space)")
+    for k, v in res.optimum.items():
+        table.add_row(k, f"{v:.5g}")
+    table.add_row(res.measure, f"{res.energy:.5g} J")
+    for k, v in e.breakdown_of(r.regeneration).items():
+        table.add_row(f"  {k}", f"{float(v[0]):.4g} J")
+    table.add_row("evaluations", str(res.evaluations))
+    table.add_row("wall time", f"{wall:.2f} s")
+    table.add_row(f"near-optimal (within {100 * res.tolerance:g} %)", f"{len(res.near_optimal)} evaluated placements")
+    for k, (lo, hi) in res.region.items():
+        table.add_row(f"  {k} range", f"{lo:.4g} .. {hi:.4g}")
+    console.print(table)
+    if json_file:
+        _write_json(json_file, {
+            "robot": robot, "variant": variant or "default", "optimum": res.optimum, "energy": res.energy,
+            "measure": res.measure, "objective": res.objective, "evaluations": res.evaluations,
+            "wall_time": wall, "seed": res.seed, "tolerance": res.tolerance,
+            "breakdown": {k: float(v[0]) for k, v in e.breakdown_of(r.regeneration).items()},
+            "region": res.region, "near_optimal": res.near_optimal,
+        })  # fmt: skip
+    if plot:
+        from .plots import plot_optimum, save_figure
+
+        save_figure(plot_optimum(r, task, res), plot)
+        console.print(f"wrote {plot}")
+
+
+def run_placement(robot: RobotModel, task: SegmentTask, where: dict[str, float]) -> Any:
+    """Energies of one placement given as a dict (timing variables applied to the law)."""
+    from .optimize import task_with_timing
+    from .pipeline import run_pipeline
+
+    task = task_with_timing(task, where.get("T"), where.get("accel_fraction"))
+    return run_pipeline(robot, task, *(np.array([where[k]]) for k in ("d", "phi", "theta", "z"))).energy
+
+
+@app.command()
+def pareto(
+    robot: RobotArg,
+    case: CaseOpt = None,
+    bounds: BoundsOpt = None,
+    fix: FixOpt = None,
+    t_max: Annotated[Optional[float], typer.Option(help="longest execution time [s] (default: 4 x the paper's)")] = None,
+    points: Annotated[int, typer.Option(help="number of execution times")] = 7,
+    free_accel: Annotated[bool, typer.Option(help="optimise t1/T = t3/T too (trapezoidal law)")] = True,
+    seed: Annotated[int, typer.Option(help="random seed")] = 0,
+    law: LawOpt = None,
+    space: SpaceOpt = None,
+    samples: SamplesOpt = None,
+    variant: VariantOpt = None,
+    set_: SetOpt = None,
+    out: Annotated[Optional[Path], typer.Option(help="directory for the table, NetCDF and plot")] = None,
+) -> None:
+    """Minimum energy against execution time (Pareto front), with the optimal acceleration fraction."""
+    from .optimize import pareto_front
+
+    try:
+        r = _robot(robot, variant, set_)
+        c, b, f = _case_problem(robot, case, bounds, fix)
+        task = c.task(samples, law, space)
+        T0 = task.law.T
+        Ts = np.linspace(T0, t_max or 4 * T0, points)
+        ds = pareto_front(r, task, b, f, Ts, free_accel=free_accel, seed=seed)
+    except InputError as exc:
+        _fail(exc)
+    df = ds.to_dataframe().reset_index()
+    table = Table(*df.columns, title=f"{robot}: minimum energy against execution time ({task.law.kind})")
+    for row in df.itertuples(index=False):
+        table.add_row(*(f"{v:.4g}" for v in row))
+    console.print(table)
+    if out:
+        from .files import save_map
+        from .plots import plot_pareto, save_figure
+
+        out.mkdir(parents=True, exist_ok=True)
+        save_map(ds, out / f"{robot}_pareto.nc")
+        (out / f"{robot}_pareto.csv").write_text(df.to_csv(index=False))
+        save_figure(plot_pareto(ds), out / f"{robot}_pareto.png")
+        console.print(f"wrote {robot}_pareto.nc, .csv and .png to {out}/")

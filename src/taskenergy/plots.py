@@ -278,3 +278,51 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     return path
+
+
+def plot_optimum(robot, task, result, points: int = 40) -> Figure:
+    """Energy map around an optimum with the near-optimal placements (optimiser report).
+
+    The map spans the bounds of the first two free placement variables of
+    ``result`` (a :class:`taskenergy.optimize.OptimumResult`), the others held
+    at the optimum; the near-optimal evaluated placements are drawn as dots
+    and the optimum as a red star.
+    """
+    from .optimize import task_with_timing
+    from .sweep import energy_map
+    from .tasks import PLACEMENT_VARIABLES
+
+    free = [k for k in result.bounds if k in PLACEMENT_VARIABLES][:2]
+    if len(free) < 2:
+        raise InputError("plot_optimum needs two free placement variables")
+    opt = result.optimum
+    grid = {k: (np.linspace(*result.bounds[k], points) if k in free else opt[k]) for k in PLACEMENT_VARIABLES}
+    task = task_with_timing(task, opt.get("T"), opt.get("accel_fraction"))
+    ds = energy_map(robot, task, **grid)
+    x, y = free
+    fig = plot_map(ds, x=x, y=y, title=f"{robot.name}: {result.measure} around the optimum "
+                   f"({result.energy:.4g} J, {result.evaluations} evaluations)")  # fmt: skip
+    ax = fig.axes[0]
+    near = result.near_optimal
+    ax.plot([p[x] for p in near], [p[y] for p in near], ".", color="white", ms=3, alpha=0.7,
+            label=f"within {100 * result.tolerance:g} % ({len(near)})")  # fmt: skip
+    ax.plot([opt[x]], [opt[y]], "*", color="red", ms=14, mec="k", label="optimum")
+    ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def plot_pareto(ds: xr.Dataset) -> Figure:
+    """Minimum energy against execution time, and the optimal acceleration fraction."""
+    fig = Figure(figsize=(9, 3.6), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    ax1.plot(ds["T"], ds["energy"], "o-")
+    ax1.set(xlabel="T [s]", ylabel="minimum energy [J]", title="energy against cycle time")
+    ax1.grid(alpha=0.3)
+    if "accel_fraction" in ds:
+        ax2.plot(ds["T"], ds["accel_fraction"], "s-", color="C1")
+        ax2.axhline(1 / 3, color="k", lw=0.8, ls="--", label="t1 = T/3 (paper)")
+        ax2.set(xlabel="T [s]", ylabel="optimal t1/T", ylim=(0, 0.55), title="optimal acceleration fraction")
+        ax2.legend(fontsize=8)
+        ax2.grid(alpha=0.3)
+    fig.suptitle(f"{ds.attrs.get('robot', '')}: Pareto front ({ds.attrs.get('law', '')} law)")
+    return fig

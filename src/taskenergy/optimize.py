@@ -1,0 +1,253 @@
+"""Continuous optimisation of a task's placement (and timing) for least energy.
+
+Both papers stop at grids and name "an optimization routine to compute the
+minimum-energy location of a task within the whole robot workspace" as future
+work.  :func:`optimize_placement` runs scipy's differential evolution with
+``vectorized=True`` (a whole population is one call of the compiled
+pipeline), then a bounded Nelder-Mead polish, never returns an infeasible
+placement, and reports the set of near-optimal placements it evaluated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import xarray as xr
+from scipy.optimize import differential_evolution, minimize
+
+from .errors import InputError
+from .indexes import trajectory_energy_index
+from .motion import MotionLaw
+from .pipeline import run_pipeline
+from .robots.base import RobotModel
+from .tasks import PLACEMENT_VARIABLES, SegmentTask
+
+#: Timing variables the optimiser may free besides the placement.
+TIMING_VARIABLES = {"T": ("s", 1e-3, 1e3), "accel_fraction": ("-", 1e-3, 0.5)}
+
+Measure = Literal["energy", "E_c", "E_e", "E_bus"]
+
+#: Value given to infeasible candidates (far above any energy of these robots).
+PENALTY = 1e9
+
+
+def task_with_timing(task: SegmentTask, T: float | None, accel_fraction: float | None) -> SegmentTask:
+    """``task`` with its execution time and/or acceleration fraction (t1/T = t3/T) replaced."""
+    if T is None and accel_fraction is None:
+        return task
+    law = task.law.model_dump()
+    if T is not None:
+        law["T"] = float(T)
+    if accel_fraction is not None:
+        law["accel_fraction"] = law["decel_fraction"] = float(accel_fraction)
+    return task.model_copy(update={"law": MotionLaw.build(**law)})
+
+
+@dataclass
+class Evaluator:
+    """Counts and records every trajectory evaluation of one optimisation."""
+
+    robot: RobotModel
+    task: SegmentTask
+    names: list[str]
+    fixed: dict[str, float]
+    measure: Measure = "energy"
+    objective: Literal["energy", "tei"] = "energy"
+    evaluations: int = 0
+    points: list[np.ndarray] = field(default_factory=list)
+    values: list[np.ndarray] = field(default_factory=list)
+
+    def _columns(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        cols = {name: X[i] for i, name in enumerate(self.names)}
+        n = X.shape[1]
+        return {k: cols.get(k, np.full(n, self.fixed.get(k, np.nan))) for k in (*PLACEMENT_VARIABLES, *TIMING_VARIABLES)}
+
+    def _task_for(self, T: float, frac: float) -> SegmentTask:
+        return task_with_timing(self.task, None if np.isnan(T) else T, None if np.isnan(frac) else frac)
+
+    def energy(self, X: np.ndarray) -> np.ndarray:
+        """Objective values (S,) for candidates X (n_vars, S); infeasible -> NaN.
+
+        Without free timing variables the whole population is one call of the
+        compiled pipeline; with them, one call per candidate (each has its own law).
+        """
+        X = np.atleast_2d(X)
+        c = self._columns(X)
+        where = [c[k] for k in ("d", "phi", "theta", "z")]
+        if not any(k in self.names for k in TIMING_VARIABLES):
+            out = self._evaluate(self._task_for(c["T"][0], c["accel_fraction"][0]), where)
+        else:
+            out = np.array([
+                self._evaluate(self._task_for(c["T"][i], c["accel_fraction"][i]), [w[i : i + 1] for w in where])[0]
+                for i in range(X.shape[1])
+            ])  # fmt: skip
+        self.evaluations += X.shape[1]
+        self.points.append(X.T.copy())
+        self.values.append(out.copy())
+        return out
+
+    def _evaluate(self, task: SegmentTask, where: list[np.ndarray]) -> np.ndarray:
+        if self.objective == "tei":
+            return trajectory_energy_index(self.robot, task, *task.endpoints(*where))[0]
+        return self._measure(run_pipeline(self.robot, task, *where).energy)
+
+    def _measure(self, e) -> np.ndarray:
+        if self.measure == "energy":
+            return e.drawn(self.robot.regeneration)
+        if self.measure == "E_bus":
+            return e.E_bus_c
+        return getattr(e, self.measure).sum(axis=1)
+
+    def penalised(self, X: np.ndarray) -> np.ndarray:
+        v = self.energy(X)
+        return np.where(np.isfinite(v), v, PENALTY)
+
+    def history(self) -> tuple[np.ndarray, np.ndarray]:
+        """All evaluated points (N, n_vars) and their values (N,)."""
+        return np.concatenate(self.points), np.concatenate(self.values)
+
+
+@dataclass
+class OptimumResult:
+    """Result of :func:`optimize_placement`.
+
+    optimum : the best feasible values of every placement and timing variable
+        (free and fixed) [m, rad, s, -]; energy : its objective [J] (or TEI);
+    evaluations : trajectory evaluations used; near_optimal : evaluated
+        feasible points within ``tolerance`` of the optimum, best first;
+    region : per free variable, the (min, max) over the near-optimal points.
+    """
+
+    optimum: dict[str, float]
+    energy: float
+    measure: str
+    objective: str
+    evaluations: int
+    tolerance: float
+    near_optimal: list[dict[str, float]]
+    region: dict[str, tuple[float, float]]
+    seed: int
+    bounds: dict[str, tuple[float, float]]
+
+
+def check_bounds(bounds: dict[str, tuple[float, float]]) -> None:
+    """Raise ``InputError`` naming a variable whose bounds are unknown or empty."""
+    allowed = {**PLACEMENT_VARIABLES, **TIMING_VARIABLES}
+    for name, (lo, hi) in bounds.items():
+        if name not in allowed:
+            raise InputError(f"bounds.{name}: unknown variable; allowed: {sorted(allowed)}")
+        unit, a, b = allowed[name]
+        if not (np.isfinite(lo) and np.isfinite(hi) and a <= lo < hi <= b):
+            raise InputError(f"bounds.{name} = {lo}:{hi}: need {a} <= low < high <= {b} {unit}")
+
+
+def optimize_placement(
+    robot: RobotModel,
+    task: SegmentTask,
+    bounds: dict[str, tuple[float, float]],
+    fixed: dict[str, float] | None = None,
+    *,
+    objective: Literal["energy", "tei"] = "energy",
+    measure: Measure = "energy",
+    seed: int = 0,
+    tolerance: float = 0.02,
+    popsize: int = 10,
+    maxiter: int = 60,
+) -> OptimumResult:
+    """Minimise the energy of ``task`` over the variables in ``bounds``.
+
+    Parameters
+    ----------
+    bounds : variable -> (low, high) for the free variables, any of d [m],
+        phi [rad], theta [rad], z [m], T [s], accel_fraction (t1/T = t3/T).
+    fixed : values of the placement variables that are not free.
+    objective : "energy", or "tei" to search on the Trajectory Energy Index
+        and then polish on the energy from the TEI optimum.
+    measure : which energy: the robot's drawn ``energy`` (its regeneration
+        mode), ``E_c``, ``E_e`` or ``E_bus`` (shared DC bus).
+    seed : random seed; the same seed gives the same answer.
+    tolerance : relative band above the optimum that counts as near-optimal.
+    """
+    check_bounds(bounds)
+    names = list(bounds)
+    fixed = dict(fixed or {})
+    missing = [k for k in PLACEMENT_VARIABLES if k not in bounds and k not in fixed]
+    if missing:
+        raise InputError(f"placement variables {missing} need a bound or a fixed value")
+    lo = np.array([bounds[k][0] for k in names])
+    hi = np.array([bounds[k][1] for k in names])
+    ev = Evaluator(robot, task, names, fixed, measure, objective)
+    de = differential_evolution(
+        ev.penalised, list(zip(lo, hi)), seed=seed, popsize=popsize, maxiter=maxiter,
+        vectorized=True, updating="deferred", polish=False, tol=1e-6, init="sobol",
+    )  # fmt: skip
+    x0 = de.x
+    if objective == "tei":
+        ev.objective = "energy"
+    polish = minimize(
+        lambda x: float(ev.penalised(x[:, None])[0]), x0, method="Nelder-Mead",
+        bounds=list(zip(lo, hi)), options={"xatol": 1e-5, "fatol": 1e-6, "maxfev": 400},
+    )  # fmt: skip
+    pts, vals = ev.history()
+    if objective == "tei":  # only energy evaluations count for the optimum and its region
+        n_tei = pts.shape[0] - polish.nfev
+        pts, vals = pts[n_tei:], vals[n_tei:]
+    ok = np.isfinite(vals)
+    if not ok.any():
+        raise InputError("no feasible placement found inside the bounds")
+    best = int(np.argmin(np.where(ok, vals, np.inf)))
+    e_best = float(vals[best])
+    near = np.flatnonzero(ok & (vals <= e_best * (1 + tolerance)))
+    near = near[np.argsort(vals[near])]
+    full = {**fixed, **dict(zip(names, pts[best]))}
+    return OptimumResult(
+        optimum={k: float(v) for k, v in full.items()},
+        energy=e_best,
+        measure=measure,
+        objective=objective,
+        evaluations=ev.evaluations,
+        tolerance=tolerance,
+        near_optimal=[{**dict(zip(names, map(float, pts[i]))), "energy": float(vals[i])} for i in near],
+        region={k: (float(pts[near, i].min()), float(pts[near, i].max())) for i, k in enumerate(names)},
+        seed=seed,
+        bounds=dict(bounds),
+    )
+
+
+def pareto_front(
+    robot: RobotModel,
+    task: SegmentTask,
+    bounds: dict[str, tuple[float, float]],
+    fixed: dict[str, float] | None,
+    T_values: np.ndarray,
+    *,
+    free_accel: bool = True,
+    accel_bounds: tuple[float, float] = (0.05, 0.5),
+    seed: int = 0,
+    **kwargs: object,
+) -> xr.Dataset:
+    """Minimum energy against execution time: one placement optimisation per T.
+
+    With ``free_accel`` the acceleration fraction t1/T = t3/T (trapezoidal law)
+    is optimised too; the paper's t1 = t3 = T/3 is optimal only for constant
+    inertia.  Returns a Dataset over ``T`` [s] with the minimum ``energy`` [J],
+    the optimal placement and ``accel_fraction``, and the evaluations used.
+    """
+    rows = []
+    for T in np.asarray(T_values, dtype=float):
+        law = task.law.model_copy(update={"T": float(T)})
+        b = dict(bounds)
+        if free_accel and law.kind == "trapezoidal":
+            b["accel_fraction"] = accel_bounds
+        res = optimize_placement(robot, task.model_copy(update={"law": law}), b, fixed, seed=seed, **kwargs)
+        frac = res.optimum.get("accel_fraction", law.accel_fraction)
+        rows.append({**res.optimum, "accel_fraction": frac, "energy": res.energy, "evaluations": res.evaluations})
+    keys = [k for k in (*PLACEMENT_VARIABLES, "accel_fraction") if k in rows[0]]
+    units = {**{k: v[0] for k, v in PLACEMENT_VARIABLES.items()}, "accel_fraction": "-"}
+    data = {k: ("T", np.array([r[k] for r in rows]), {"units": units[k]}) for k in keys}
+    data["energy"] = ("T", np.array([r["energy"] for r in rows]), {"units": "J", "long_name": "minimum energy"})
+    data["evaluations"] = ("T", np.array([r["evaluations"] for r in rows]))
+    return xr.Dataset(data, coords={"T": ("T", np.asarray(T_values, float), {"units": "s"})},
+                      attrs={"robot": robot.name, "law": task.law.kind, "space": task.space, "L": task.L})  # fmt: skip
