@@ -414,6 +414,67 @@ FixOpt = Annotated[Optional[list[str]], typer.Option("--fix", help="fixed placem
 CaseOpt = Annotated[Optional[str], typer.Option(help="paper case whose ranges are the default bounds")]
 
 
+CycleOpt = Annotated[Optional[str], typer.Option("--cycle", help="a built-in cycle (adept) or a cycle TOML file instead of the case's single move")]
+ScaleOpt = Annotated[float, typer.Option("--time-scale", help="multiply every segment time and dwell of the cycle")]
+
+
+def _load_cycle(spec: str, scale: float) -> Any:
+    from .cycles import CycleTask
+
+    cycle = CycleTask.from_toml(spec) if spec.endswith(".toml") else CycleTask.builtin(spec)
+    return cycle.scaled(scale) if scale != 1.0 else cycle
+
+
+@app.command()
+def cycle(
+    robot: RobotArg,
+    task: Annotated[str, typer.Option("--task", help="built-in cycle name (adept) or a cycle TOML file")] = "adept",
+    d: Annotated[float, typer.Option(help="distance of the cycle frame from the axis [m]")] = 0.2,
+    phi: Annotated[float, typer.Option(help="angle of the frame origin from the x axis [rad]")] = 0.0,
+    theta: Annotated[float, typer.Option(help="orientation of the cycle's x axis from the segment d [rad]")] = 0.0,
+    z: Annotated[Optional[float], typer.Option(help="height of the frame [m] (default: the robot paper's)")] = None,
+    time_scale: ScaleOpt = 1.0,
+    variant: VariantOpt = None,
+    set_: SetOpt = None,
+    json_file: Annotated[Optional[Path], typer.Option("--json", help="write the energies as JSON")] = None,
+) -> None:
+    """Energy of a multi-segment cycle (e.g. the Adept cycle), move by move."""
+    from .cycles import cycle_energy
+
+    try:
+        r = _robot(robot, variant, set_)
+        cyc = _load_cycle(task, time_scale)
+        zz = z if z is not None else float(np.mean(_default_case(robot).grid()["z"]))
+        ce = cycle_energy(r, cyc, d, phi, theta, zz)
+    except InputError as exc:
+        _fail(exc)
+    mode = r.regeneration
+    table = Table("step", "time [s]", "energy [J]", "E_c [J]", "dumped [J]",
+                  title=f"{robot}: cycle {cyc.name!r} at d={d} m, phi={phi} rad, theta={theta} rad, z={zz} m")  # fmt: skip
+    rows = []
+    for k, wp in enumerate(cyc.waypoints):
+        if ce.dwells[k] is not None:
+            rows.append((f"dwell at waypoint {k}", wp.dwell, ce.dwells[k]))
+        if k < len(ce.moves):
+            rows.append((f"move {k} -> {k + 1}", cyc.moves[k].law.T, ce.moves[k]))
+    for name, T, e in rows:
+        table.add_row(name, f"{T:.3g}", f"{float(e.drawn(mode)[0]):.4g}", f"{float(e.E_c.sum()):.4g}",
+                      f"{float(e.dumped(mode)[0]):.4g}")  # fmt: skip
+    total = ce.total
+    table.add_row("cycle", f"{cyc.duration():.3g}", f"{float(total.drawn(mode)[0]):.4g}",
+                  f"{float(total.E_c.sum()):.4g}", f"{float(total.dumped(mode)[0]):.4g}", style="bold")  # fmt: skip
+    console.print(table)
+    if not bool(total.feasible[0]):
+        console.print("[yellow]some move is unreachable or singular: NaN[/yellow]")
+    if json_file:
+        _write_json(json_file, {
+            "robot": robot, "cycle": cyc.model_dump(), "placement": {"d": d, "phi": phi, "theta": theta, "z": zz},
+            "regeneration": mode, "energy": float(total.drawn(mode)[0]), "cycle_time": cyc.duration(),
+            "steps": [{"step": name, "time": T, "energy": float(e.drawn(mode)[0]),
+                       "breakdown": {k: float(v[0]) for k, v in e.breakdown_of(mode).items()}} for name, T, e in rows],
+        })  # fmt: skip
+
+
 @app.command()
 def optimize(
     robot: RobotArg,
@@ -424,6 +485,8 @@ def optimize(
     measure: Annotated[str, typer.Option(help="energy (the robot's regeneration mode), E_c, E_e or E_bus")] = "energy",
     seed: Annotated[int, typer.Option(help="random seed (same seed, same answer)")] = 0,
     tolerance: Annotated[float, typer.Option(help="near-optimal band above the optimum, relative")] = 0.02,
+    cycle_task: CycleOpt = None,
+    time_scale: ScaleOpt = 1.0,
     law: LawOpt = None,
     space: SpaceOpt = None,
     samples: SamplesOpt = None,
@@ -440,14 +503,15 @@ def optimize(
     try:
         r = _robot(robot, variant, set_)
         c, b, f = _case_problem(robot, case, bounds, fix)
-        task = c.task(samples, law, space)
+        task = _load_cycle(cycle_task, time_scale) if cycle_task else c.task(samples, law, space)
         t0 = perf_counter()
         res = optimize_placement(r, task, b, f, objective=objective, measure=measure, seed=seed, tolerance=tolerance)  # type: ignore[arg-type]
         wall = perf_counter() - t0
     except InputError as exc:
         _fail(exc)
     e = run_placement(r, task, res.optimum)
-    table = Table("quantity", "value", title=f"{robot}: minimum-{res.measure} placement ({task.law.kind}, {task.space} space)")
+    what = f"cycle {task.name}" if cycle_task else f"{task.law.kind}, {task.space} space"
+    table = Table("quantity", "value", title=f"{robot}: minimum-{res.measure} placement ({what})")
     for k, v in res.optimum.items():
         table.add_row(k, f"{v:.5g}")
     table.add_row(res.measure, f"{res.energy:.5g} J")
@@ -474,13 +538,13 @@ def optimize(
         console.print(f"wrote {plot}")
 
 
-def run_placement(robot: RobotModel, task: SegmentTask, where: dict[str, float]) -> Any:
+def run_placement(robot: RobotModel, task: Any, where: dict[str, float]) -> Any:
     """Energies of one placement given as a dict (timing variables applied to the law)."""
+    from .cycles import task_energy
     from .optimize import task_with_timing
-    from .pipeline import run_pipeline
 
     task = task_with_timing(task, where.get("T"), where.get("accel_fraction"))
-    return run_pipeline(robot, task, *(np.array([where[k]]) for k in ("d", "phi", "theta", "z"))).energy
+    return task_energy(robot, task, *(np.array([where[k]]) for k in ("d", "phi", "theta", "z")))
 
 
 @app.command()

@@ -112,6 +112,18 @@ class EnergyArrays:
         """Braking energy [J], shape (n,), that the regeneration mode throws away."""
         return self.drawn(regeneration) - self.E_e.sum(axis=1)
 
+    @classmethod
+    def in_sequence(cls, parts: list[EnergyArrays]) -> EnergyArrays:
+        """The energies of moves executed one after the other (a cycle): sums, peak maxima."""
+        add = lambda name: sum(getattr(p, name) for p in parts)  # noqa: E731
+        peak = lambda name: np.maximum.reduce([getattr(p, name) for p in parts])  # noqa: E731
+        return cls(
+            add("E_c"), add("E_e"), add("E_r"), add("E_bus_c"), add("E_bus_r"),
+            {k: sum(p.breakdown[k] for p in parts) for k in parts[0].breakdown},
+            peak("peak_torque"), peak("peak_current"),
+            np.logical_and.reduce([p.feasible for p in parts]),
+        )  # fmt: skip
+
     def breakdown_of(self, regeneration: str) -> dict[str, np.ndarray]:
         """All :data:`BREAKDOWN_TERMS` [J], each (n,); they sum to :meth:`drawn`."""
         return {**self.breakdown, "dumped": self.dumped(regeneration)}

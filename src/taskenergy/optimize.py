@@ -20,7 +20,7 @@ from scipy.optimize import differential_evolution, minimize
 from .errors import InputError
 from .indexes import trajectory_energy_index
 from .motion import MotionLaw
-from .pipeline import run_pipeline
+from .cycles import task_energy
 from .robots.base import RobotModel
 from .tasks import PLACEMENT_VARIABLES, SegmentTask
 
@@ -33,10 +33,12 @@ Measure = Literal["energy", "E_c", "E_e", "E_bus"]
 PENALTY = 1e9
 
 
-def task_with_timing(task: SegmentTask, T: float | None, accel_fraction: float | None) -> SegmentTask:
+def task_with_timing(task, T: float | None, accel_fraction: float | None):
     """``task`` with its execution time and/or acceleration fraction (t1/T = t3/T) replaced."""
     if T is None and accel_fraction is None:
         return task
+    if not isinstance(task, SegmentTask):
+        raise InputError("T and accel_fraction can be optimised for single segments only")
     law = task.law.model_dump()
     if T is not None:
         law["T"] = float(T)
@@ -90,8 +92,10 @@ class Evaluator:
 
     def _evaluate(self, task: SegmentTask, where: list[np.ndarray]) -> np.ndarray:
         if self.objective == "tei":
+            if not isinstance(task, SegmentTask):
+                raise InputError("the TEI objective is defined for single segments, not for cycles")
             return trajectory_energy_index(self.robot, task, *task.endpoints(*where))[0]
-        return self._measure(run_pipeline(self.robot, task, *where).energy)
+        return self._measure(task_energy(self.robot, task, *where))
 
     def _measure(self, e) -> np.ndarray:
         if self.measure == "energy":

@@ -170,7 +170,16 @@ def run_pipeline(
     history: bool = False,
 ) -> PipelineResult:
     """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,)."""
-    A, B = task.endpoints(d, phi, theta, z)
+    return run_segment(robot, task, *task.endpoints(d, phi, theta, z), history=history)
+
+
+def run_segment(
+    robot: RobotModel, task: SegmentTask, A: np.ndarray, B: np.ndarray, history: bool = False
+) -> PipelineResult:
+    """Energy of rest-to-rest moves from A to B, each (n, 3) [m], with the law of ``task``.
+
+    ``task.L`` is not used: the length is |B - A| (zero for a dwell at rest).
+    """
     t, s, sd, sdd, w = task.law.sample(task.n_samples)
     n, n_j = A.shape[0], robot.n_joints
     E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))

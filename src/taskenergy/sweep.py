@@ -18,6 +18,7 @@ from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS
 from .errors import InputError
 from .robots.base import RobotModel
 from .indexes import LeiForm, trajectory_energy_index
+from .cycles import CycleTask, task_energy
 from .pipeline import run_pipeline
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 
@@ -89,7 +90,7 @@ def evaluate_placements(
         s = slice(start, stop)
         where = placement(start, stop)
         if energy:
-            e = run_pipeline(robot, task, *where).energy
+            e = task_energy(robot, task, *where)
             out.energy[s] = e.drawn(mode)
             out.E_c[s] = e.E_c.sum(axis=1)
             out.E_e[s] = e.E_e.sum(axis=1)
@@ -100,6 +101,8 @@ def evaluate_placements(
             for k, v in (e.breakdown_of(mode) if breakdown else {}).items():
                 out.breakdown[k][s] = v
         if tei:
+            if not isinstance(task, SegmentTask):
+                raise InputError("the TEI is defined for single segments, not for cycles")
             out.TEI[s], ok = trajectory_energy_index(robot, task, *task.endpoints(*where), lei)
             out.feasible[s] &= ok
         if progress is not None:
@@ -154,7 +157,11 @@ class Grid:
         return out
 
 
-def _task_attrs(robot: RobotModel, task: SegmentTask) -> dict[str, object]:
+def _task_attrs(robot: RobotModel, task: SegmentTask | CycleTask) -> dict[str, object]:
+    if isinstance(task, CycleTask):
+        return {"robot": robot.name, "variant": robot.variant or "default",
+                "regeneration": robot.regeneration, "cycle": task.name,
+                "cycle_time": task.duration(), "n_samples": task.n_samples}  # fmt: skip
     law = task.law
     return {
         "robot": robot.name,

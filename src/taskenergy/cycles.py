@@ -1,0 +1,176 @@
+"""Multi-segment work cycles: waypoints in a task frame, placed like a single segment.
+
+Both papers name "more complex tasks" and "a task nonaligned with the base"
+as future work.  A :class:`CycleTask` is a sequence of waypoints (x, y, z) in
+a task frame, joined by rest-to-rest segments, each with its own motion law
+and planning space, with optional dwell times at rest.  The frame is placed by
+(d, phi, theta, z) exactly as a single segment (Par4 paper, Eq. 21): its origin
+at C = d (cos phi, sin phi) and height z, its x axis at angle phi + theta, its
+z axis up — so the one-segment cycle from (-L/2, 0, 0) to (L/2, 0, 0) *is* the
+segment task.  Segments may climb or descend (z changes).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .energy import EnergyArrays
+from .errors import InputError, describe_validation_error
+from .motion import MotionLaw
+from .pipeline import run_pipeline, run_segment
+from .robots.base import RobotModel
+from .tasks import SegmentTask
+
+
+class Waypoint(BaseModel):
+    """A point of the cycle in the task frame [m] and the dwell at rest there [s]."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    dwell: float = Field(0.0, ge=0.0, description="time at rest after arriving [s]")
+
+
+class Segment(BaseModel):
+    """The motion from one waypoint to the next: law and planning space."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    law: MotionLaw = MotionLaw()
+    space: Literal["operational", "joint"] = "operational"
+
+
+class CycleTask(BaseModel):
+    """A cycle of rest-to-rest segments through ``waypoints`` (at least 2).
+
+    ``segments`` has one entry per move (len(waypoints) - 1), or a single
+    entry used for every move; ``n_samples`` time samples per move.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    name: str = "cycle"
+    waypoints: list[Waypoint] = Field(min_length=2)
+    segments: list[Segment] = Field(min_length=1)
+    n_samples: int = Field(100, ge=3, le=100_000)
+
+    @model_validator(mode="after")
+    def _shape(self) -> CycleTask:
+        moves = len(self.waypoints) - 1
+        if len(self.segments) not in (1, moves):
+            raise ValueError(f"segments: need 1 or {moves} entries (one per move), got {len(self.segments)}")
+        for k in range(moves):
+            a, b = self.waypoints[k], self.waypoints[k + 1]
+            if (a.x, a.y, a.z) == (b.x, b.y, b.z):
+                raise ValueError(f"waypoints[{k}] and waypoints[{k + 1}]: a move needs two distinct points")
+        return self
+
+    @classmethod
+    def build(cls, **values: object) -> CycleTask:
+        """Validated constructor raising an ``InputError`` that names the field."""
+        try:
+            return cls(**values)
+        except ValidationError as exc:
+            raise describe_validation_error(exc, "cycle") from None
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> CycleTask:
+        """Read a cycle from a TOML file (see ``data/cycles/adept.toml``)."""
+        try:
+            raw = tomllib.loads(Path(path).read_text())
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise InputError(f"cycle file {path}: {exc}") from None
+        return cls.build(**raw)
+
+    @classmethod
+    def builtin(cls, name: str) -> CycleTask:
+        """A cycle shipped with the package, e.g. ``"adept"``."""
+        folder = resources.files("taskenergy").joinpath("data/cycles")
+        names = sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+        if name not in names:
+            raise InputError(f"unknown built-in cycle {name!r}; allowed: {names}")
+        return cls.build(**tomllib.loads(folder.joinpath(f"{name}.toml").read_text()))
+
+    def scaled(self, factor: float) -> CycleTask:
+        """The same cycle with every segment time and dwell multiplied by ``factor`` > 0."""
+        if not factor > 0:
+            raise InputError(f"time scale = {factor}: must be > 0")
+        segs = [s.model_copy(update={"law": s.law.model_copy(update={"T": s.law.T * factor})}) for s in self.segments]
+        wps = [w.model_copy(update={"dwell": w.dwell * factor}) for w in self.waypoints]
+        return self.model_copy(update={"segments": segs, "waypoints": wps})
+
+    @property
+    def moves(self) -> list[Segment]:
+        n = len(self.waypoints) - 1
+        return self.segments * n if len(self.segments) == 1 else list(self.segments)
+
+    def duration(self) -> float:
+        """Cycle time [s]: all moves and dwells."""
+        return sum(s.law.T for s in self.moves) + sum(w.dwell for w in self.waypoints)
+
+    def place(self, d, phi, theta, z) -> np.ndarray:
+        """World positions (n, n_waypoints, 3) [m] of the waypoints for n placements."""
+        d, phi, theta, z = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (d, phi, theta, z)))
+        local = np.array([[w.x, w.y, w.z] for w in self.waypoints])
+        c, s = np.cos(phi + theta)[:, None], np.sin(phi + theta)[:, None]
+        out = np.empty(d.shape + local.shape)
+        out[..., 0] = (d * np.cos(phi))[:, None] + c * local[:, 0] - s * local[:, 1]
+        out[..., 1] = (d * np.sin(phi))[:, None] + s * local[:, 0] + c * local[:, 1]
+        out[..., 2] = z[:, None] + local[:, 2]
+        return out
+
+
+@dataclass
+class CycleEnergy:
+    """Energy of a cycle for n placements.
+
+    total : energies of the whole cycle (moves and dwells, in sequence);
+    moves : one EnergyArrays per move; dwells : one per waypoint (zero where
+    the dwell is zero), the holding energy at rest.
+    """
+
+    total: EnergyArrays
+    moves: list[EnergyArrays]
+    dwells: list[EnergyArrays | None]
+
+
+def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z) -> CycleEnergy:
+    """Energy of ``cycle`` placed at each (d, phi, theta, z) (arrays (n,)).
+
+    Each move is a rest-to-rest run of the compiled pipeline; a dwell is a
+    run at rest (A = B) lasting the dwell time, whose energy is the holding
+    power (e.g. a vertical axis against gravity) times the dwell.
+    """
+    P = cycle.place(d, phi, theta, z)
+    moves, dwells, parts = [], [], []
+    for k, wp in enumerate(cycle.waypoints):
+        if wp.dwell > 0:
+            hold = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=wp.dwell), n_samples=3)
+            e = run_segment(robot, hold, P[:, k], P[:, k]).energy
+            dwells.append(e)
+            parts.append(e)
+        else:
+            dwells.append(None)
+        if k < len(cycle.waypoints) - 1:
+            seg = cycle.moves[k]
+            task = SegmentTask(L=1.0, law=seg.law, n_samples=cycle.n_samples, space=seg.space)
+            e = run_segment(robot, task, P[:, k], P[:, k + 1]).energy
+            moves.append(e)
+            parts.append(e)
+    return CycleEnergy(EnergyArrays.in_sequence(parts), moves, dwells)
+
+
+def task_energy(robot: RobotModel, task: SegmentTask | CycleTask, d, phi, theta, z) -> EnergyArrays:
+    """Energies of a segment task or a whole cycle placed at each (d, phi, theta, z)."""
+    if isinstance(task, CycleTask):
+        return cycle_energy(robot, task, d, phi, theta, z).total
+    return run_pipeline(robot, task, d, phi, theta, z).energy
