@@ -7,9 +7,10 @@ from typing import Any
 from ..errors import InputError
 from .base import JointTrajectory, RobotModel
 from .par4 import Par4
+from .scara import Scara
 
 #: The built-in robot models by name.
-ROBOTS: dict[str, type[RobotModel]] = {"par4": Par4}
+ROBOTS: dict[str, type[RobotModel]] = {"par4": Par4, "scara": Scara}
 
 
 def get_robot(

@@ -1,0 +1,132 @@
+"""Placement optimisation and multi-segment cycles (beyond the papers)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from taskenergy.cycles import CycleTask, cycle_energy
+from taskenergy.errors import InputError
+from taskenergy.motion import MotionLaw
+from taskenergy.optimize import optimize_placement
+from taskenergy.pipeline import run_pipeline, run_segment
+from taskenergy.sweep import energy_map
+from taskenergy.tasks import SegmentTask
+
+FAST = SegmentTask(n_samples=40)
+
+
+def _energy_at(robot, task, opt):
+    return run_pipeline(robot, task, *(np.array([opt[k]]) for k in ("d", "phi", "theta", "z"))).energy
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    d_hi=st.floats(0.3, 1.5),
+    z=st.floats(-1.3, -0.6),
+    seed=st.integers(0, 10_000),
+)
+def test_optimum_is_always_feasible(par4, d_hi, z, seed):
+    """Whatever the bounds (part of them unreachable), the optimum is a feasible placement."""
+    bounds = {"d": (0.0, d_hi), "theta": (0.0, np.pi)}
+    try:
+        res = optimize_placement(par4, FAST, bounds, {"phi": 0.3, "z": z}, seed=seed, popsize=5, maxiter=8)
+    except InputError:
+        # allowed only when nothing inside the bounds is reachable
+        ds = energy_map(par4, FAST, d=np.linspace(0, d_hi, 15), phi=0.3, theta=np.linspace(0, np.pi, 7), z=z)
+        assert ds.attrs["n_infeasible"] == ds.attrs["n_points"]
+        return
+    e = _energy_at(par4, FAST, res.optimum)
+    assert bool(e.feasible[0]) and np.isfinite(res.energy)
+    assert e.drawn(par4.regeneration)[0] == pytest.approx(res.energy, rel=1e-12)
+    for k, (lo, hi) in bounds.items():
+        assert lo <= res.optimum[k] <= hi
+    assert all(p["energy"] <= res.energy * (1 + res.tolerance) for p in res.near_optimal)
+
+
+def test_same_seed_same_answer(par4):
+    b = {"d": (0.0, 0.65), "theta": (0.0, np.pi)}
+    r1 = optimize_placement(par4, FAST, b, {"phi": 0.0, "z": -0.8}, seed=7, popsize=5, maxiter=10)
+    r2 = optimize_placement(par4, FAST, b, {"phi": 0.0, "z": -0.8}, seed=7, popsize=5, maxiter=10)
+    assert r1.optimum == r2.optimum and r1.energy == r2.energy and r1.evaluations == r2.evaluations
+
+
+def test_optimum_beats_the_grid(par4):
+    """The continuous optimum is no worse than the best cell of a grid over the same bounds,
+    with fewer evaluations than the grid (the paper's 50 x 50)."""
+    ds = energy_map(par4, FAST, d=np.linspace(0, 0.65, 50), phi=0.0, theta=np.linspace(0, np.pi, 50), z=-0.8)
+    res = optimize_placement(par4, FAST, {"d": (0.0, 0.65), "theta": (0.0, np.pi)}, {"phi": 0.0, "z": -0.8})
+    assert res.energy <= float(ds.energy.min()) + 1e-9
+    assert res.evaluations < ds.attrs["n_points"]
+
+
+def test_bad_bounds_name_the_variable(par4):
+    with pytest.raises(InputError, match="bounds.dd"):
+        optimize_placement(par4, FAST, {"dd": (0, 1)}, {})
+    with pytest.raises(InputError, match="bounds.d"):
+        optimize_placement(par4, FAST, {"d": (0.5, 0.1)}, {"phi": 0, "theta": 0, "z": -0.8})
+    with pytest.raises(InputError, match="need a bound or a fixed value"):
+        optimize_placement(par4, FAST, {"d": (0.0, 0.5)}, {"phi": 0})
+
+
+def test_one_segment_cycle_is_the_segment(par4):
+    """The cycle (-L/2, 0, 0) -> (L/2, 0, 0) placed at (d, phi, theta, z) is Eq. 21's task."""
+    task = SegmentTask(L=0.15, law=MotionLaw(T=0.15), n_samples=90)
+    cyc = CycleTask.build(waypoints=[{"x": -0.075}, {"x": 0.075}], segments=[{"law": {"T": 0.15}}], n_samples=90)
+    where = (np.array([0.1, 0.4]), np.array([0.3, 1.0]), np.array([0.7, 2.0]), np.array([-0.9, -1.0]))
+    a = cycle_energy(par4, cyc, *where).total
+    b = run_pipeline(par4, task, *where).energy
+    np.testing.assert_allclose(a.E_c, b.E_c, rtol=1e-12)
+    np.testing.assert_allclose(a.E_bus_c, b.E_bus_c, rtol=1e-12)
+
+
+def test_cycle_energy_is_the_sum_of_its_moves(par4):
+    """A cycle's energy equals the sum of its rest-to-rest moves and dwells, run separately."""
+    cyc = CycleTask.builtin("adept")
+    where = (0.2, 0.3, 1.0, -0.95)
+    ce = cycle_energy(par4, cyc, *where)
+    P = cyc.place(*where)[0]
+    total = 0.0
+    for k, seg in enumerate(cyc.moves):
+        e = run_segment(par4, SegmentTask(law=seg.law, n_samples=cyc.n_samples), P[None, k], P[None, k + 1]).energy
+        total += float(e.drawn(par4.regeneration)[0])
+    for k, wp in enumerate(cyc.waypoints):
+        if wp.dwell:
+            hold = SegmentTask(law=MotionLaw(kind="poly3", T=wp.dwell), n_samples=3)
+            total += float(run_segment(par4, hold, P[None, k], P[None, k]).energy.drawn(par4.regeneration)[0])
+    assert float(ce.total.drawn(par4.regeneration)[0]) == pytest.approx(total, rel=1e-12)
+    # a climbing move stores potential energy: its gravity term is m g dz (+ arms)
+    up = ce.moves[0].breakdown["gravity"][0]
+    assert up > (2 * par4.params.m_C + par4.params.m_p) * par4.params.g * 0.025 * 0.5
+
+
+def test_dwell_costs_the_holding_power(par4):
+    """At rest the drives only hold gravity: the dwell energy is constant power x time."""
+    cyc = CycleTask.builtin("adept")
+    e1 = cycle_energy(par4, cyc, 0.2, 0.0, 0.0, -0.9).dwells[0]
+    e2 = cycle_energy(par4, cyc.scaled(2.0), 0.2, 0.0, 0.0, -0.9).dwells[0]
+    assert float(e2.E_c.sum()) == pytest.approx(2 * float(e1.E_c.sum()), rel=1e-12)
+    assert float(e1.breakdown["friction"][0]) == 0.0 and float(e1.breakdown["copper"][0]) > 0
+
+
+def test_bad_cycle_files_name_the_field(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\n[[waypoints]]\nx = 0.0\n[[segments]]\nlaw = { T = 0.1 }\n')
+    with pytest.raises(InputError, match="waypoints"):
+        CycleTask.from_toml(bad)
+    bad.write_text('[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.1\ndwell = -1\n[[segments]]\nlaw = { T = 0.1 }\n')
+    with pytest.raises(InputError, match="dwell"):
+        CycleTask.from_toml(bad)
+    bad.write_text('[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.1\n[[segments]]\nlaw = { T = -0.1 }\n')
+    with pytest.raises(InputError, match="T"):
+        CycleTask.from_toml(bad)
+    bad.write_text('[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.0\n[[segments]]\nlaw = { T = 0.1 }\n')
+    with pytest.raises(InputError, match="distinct"):
+        CycleTask.from_toml(bad)
+    bad.write_text("[[waypoints\n")
+    with pytest.raises(InputError, match="bad.toml"):
+        CycleTask.from_toml(bad)
+    with pytest.raises(InputError, match="unknown built-in cycle"):
+        CycleTask.builtin("nope")
