@@ -18,11 +18,14 @@ import time
 
 import numpy as np
 
-#: name -> (task length L [m], placement grid); 100 x 100 placements each.
+#: name -> (robot, task keywords, placement grid, samples); 100 x 100 placements each.
+SCARA_GRID = dict(d=np.linspace(0.1, 0.7, 100), phi=0.0, theta=np.linspace(0, np.pi, 100), z=-0.1)
 MAPS = {
-    "par4 case1": (0.15, dict(d=np.linspace(0, 0.65, 100), phi=0.314, theta=np.linspace(0, np.pi, 100), z=-0.80)),
-    "par4 case2": (0.15, dict(d=np.linspace(0, 0.35, 100), phi=0.0, theta=np.linspace(0, np.pi, 100), z=-1.03)),
-    "par4 case3": (0.35, dict(d=0.0, phi=0.0, theta=np.linspace(0, np.pi, 100), z=np.linspace(-0.73, -1.23, 100))),
+    "par4 case1": ("par4", dict(L=0.15), dict(d=np.linspace(0, 0.65, 100), phi=0.314, theta=np.linspace(0, np.pi, 100), z=-0.80), 150),
+    "par4 case2": ("par4", dict(L=0.15), dict(d=np.linspace(0, 0.35, 100), phi=0.0, theta=np.linspace(0, np.pi, 100), z=-1.03), 150),
+    "par4 case3": ("par4", dict(L=0.35), dict(d=0.0, phi=0.0, theta=np.linspace(0, np.pi, 100), z=np.linspace(-0.73, -1.23, 100)), 150),
+    "scara poly3 operational": ("scara", dict(L=0.28, law=dict(kind="poly3", T=0.8)), SCARA_GRID, 200),
+    "scara poly3 joint": ("scara", dict(L=0.28, law=dict(kind="poly3", T=0.8), space="joint"), SCARA_GRID, 200),
 }
 
 
@@ -41,31 +44,41 @@ def compile_seconds() -> float:
                                     text=True, check=True).stdout)  # fmt: skip
 
 
+def timed(fn, repeat: int) -> tuple[float, float, float]:
+    """Median, min and max wall time [s] of ``fn()`` over ``repeat`` warm runs."""
+    fn()  # load the compiled code
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), min(times), max(times)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--samples", type=int, default=150)
     args = ap.parse_args()
 
     from taskenergy import get_robot
+    from taskenergy.motion import MotionLaw
     from taskenergy.sweep import energy_map
     from taskenergy.tasks import SegmentTask
 
     print(f"JIT compile (fresh cache): {compile_seconds():.1f} s")
-    robot = get_robot("par4")
-    for name, (L, grid) in MAPS.items():
-        task = SegmentTask(L=L, n_samples=args.samples)
-        energy_map(robot, task, **grid)  # load the compiled code
-        times = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            ds = energy_map(robot, task, **grid)
-            times.append(time.perf_counter() - t0)
-        t = statistics.median(times)
-        shape = "x".join(str(ds.sizes[k]) for k in ds.energy.dims)
-        samples = ds.attrs["n_points"] * args.samples
-        print(f"{name} {shape}x{args.samples}: {t:.3f} s, {samples / t / 1e6:.1f}e6 samples/s "
-              f"(min {min(times):.3f} s, max {max(times):.3f} s)")  # fmt: skip
+    for name, (robot_name, kw, grid, n) in MAPS.items():
+        robot = get_robot(robot_name)
+        kw = dict(kw)
+        law = MotionLaw(**kw.pop("law", {}))
+        task = SegmentTask(law=law, n_samples=n, **kw)
+        t, lo, hi = timed(lambda: energy_map(robot, task, **grid), args.repeat)
+        shape = "x".join(str(np.size(v)) for v in grid.values() if np.size(v) > 1)
+        samples = 100 * 100 * n
+        print(f"{name} {shape}x{n}: {t:.3f} s, {samples / t / 1e6:.1f}e6 samples/s (min {lo:.3f}, max {hi:.3f})")
+        if robot_name == "scara":
+            t_tei, lo, hi = timed(lambda: energy_map(robot, task, energy=False, tei=True, **grid), args.repeat)
+            print(f"{name} TEI map {shape}x{n}: {t_tei:.3f} s (min {lo:.3f}, max {hi:.3f}); "
+                  f"energy / TEI time = {t / t_tei:.2f}")
 
 
 if __name__ == "__main__":

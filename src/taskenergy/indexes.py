@@ -60,21 +60,46 @@ def lei_quadratic(Gxx, Gxy, Gyy, ux, uy):
 
 
 @kernel
-def _tei_kernel(robot, P, Q, have_q, U, w, square, tei, ok):
+def _tei_mean(G, ux, uy, w, square):
+    """Time mean of the LEI along one path: SCARA paper, Eq. 7 (trapezoidal rule)."""
+    acc = 0.0
+    for k in range(w.shape[0]):
+        lei = lei_quadratic(G[0, k], G[1, k], G[2, k], ux[k], uy[k])
+        acc += w[k] * (lei * lei if square else lei)
+    return acc / w.sum()
+
+
+@kernel
+def _tei_operational(robot, A, B, s, w, square, Q, tei, ok):
+    """TEI of straight operational-space paths from A to B (n, 3): direction constant.
+
+    Q : (n_joints, n_t) scratch for the inverse kinematics.
+    """
+    n_p, n_t = A.shape[0], s.shape[0]
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    G = np.zeros((3, n_t))
+    P = np.zeros((3, n_t))
+    ux, uy = np.zeros(n_t), np.zeros(n_t)
+    for a in range(n_p):
+        dx, dy, dz = B[a, 0] - A[a, 0], B[a, 1] - A[a, 1], B[a, 2] - A[a, 2]
+        norm = np.sqrt(dx * dx + dy * dy)
+        ux[:] = dx / norm
+        uy[:] = dy / norm
+        for k in range(n_t):
+            P[0, k], P[1, k], P[2, k] = A[a, 0] + s[k] * dx, A[a, 1] + s[k] * dy, A[a, 2] + s[k] * dz
+        ok[a] = norm > 0.0 and task_inertia(robot, P, Q, False, work, G)
+        tei[a] = _tei_mean(G, ux, uy, w, square) if ok[a] else np.nan
+
+
+@kernel
+def _tei_joint(robot, P, Q, U, w, square, tei, ok):
+    """TEI of joint-space paths: positions P (n, 3, n_t), joints Q (n, n_j, n_t), directions U (n, 2, n_t)."""
     n_p, n_t = P.shape[0], P.shape[2]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     G = np.zeros((3, n_t))
-    span = w.sum()
     for a in range(n_p):
-        ok[a] = task_inertia(robot, P[a], Q[a], have_q, work, G)
-        if not ok[a]:
-            tei[a] = np.nan
-            continue
-        acc = 0.0
-        for k in range(n_t):
-            lei = lei_quadratic(G[0, k], G[1, k], G[2, k], U[a, 0, k], U[a, 1, k])
-            acc += w[k] * (lei * lei if square else lei)
-        tei[a] = acc / span  # Eq. 7: time mean of the LEI
+        ok[a] = task_inertia(robot, P[a], Q[a], True, work, G)
+        tei[a] = _tei_mean(G, U[a, 0], U[a, 1], w, square) if ok[a] else np.nan
 
 
 def trajectory_energy_index(
@@ -94,27 +119,23 @@ def trajectory_energy_index(
     Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
     """
     t, s, _, _, w = task.law.sample(task.n_samples)
-    n, n_t = A.shape[0], t.size
-    if task.space == "joint":
-        qA, qB = robot.inverse_kinematics(A), robot.inverse_kinematics(B)
-        Q = qA[:, None, :] + s[None, :, None] * (qB - qA)[:, None, :]
-        P = robot.forward_kinematics(Q)
-        tangent = np.gradient(P, axis=1)  # duplicated phase-boundary nodes are one-sided here
-        Q = np.ascontiguousarray(Q.transpose(0, 2, 1))
-    else:
-        P = A[:, None, :] + s[None, :, None] * (B - A)[:, None, :]
-        tangent = np.broadcast_to((B - A)[:, None, :], P.shape)
-        Q = np.zeros((n, robot.n_joints, n_t))
-    norm = np.linalg.norm(tangent[..., :2], axis=-1, keepdims=True)
-    U = np.ascontiguousarray((tangent[..., :2] / norm).transpose(0, 2, 1))
-    P = np.ascontiguousarray(P.transpose(0, 2, 1))
+    n = A.shape[0]
     tei = np.empty(n)
     ok = np.zeros(n, dtype=np.bool_)
-    bad = ~np.all(np.isfinite(Q), axis=(1, 2)) | ~np.all(np.isfinite(U), axis=(1, 2))
-    Q[bad] = 0.0
-    U[bad] = 0.0
-    P[bad] = 0.0
-    _tei_kernel(robot.kernel_params(), P, Q, task.space == "joint", U, w, lei == "square", tei, ok)
+    square = lei == "square"
+    if task.space == "operational":
+        Q = np.zeros((robot.n_joints, s.size))
+        _tei_operational(robot.kernel_params(), A, B, s, w, square, Q, tei, ok)
+        return tei, ok
+    qA, qB = robot.inverse_kinematics(A), robot.inverse_kinematics(B)
+    Q = qA[:, None, :] + s[None, :, None] * (qB - qA)[:, None, :]
+    P = robot.forward_kinematics(Q)
+    tangent = np.gradient(P[..., :2], axis=1)  # duplicated phase-boundary nodes are one-sided here
+    U = tangent / np.linalg.norm(tangent, axis=-1, keepdims=True)
+    bad = ~(np.all(np.isfinite(Q), axis=(1, 2)) & np.all(np.isfinite(U), axis=(1, 2)))
+    Q[bad], P[bad], U[bad] = 0.0, 0.0, 1.0
+    to_kernel = lambda a: np.ascontiguousarray(a.transpose(0, 2, 1))  # noqa: E731
+    _tei_joint(robot.kernel_params(), to_kernel(P), to_kernel(Q), to_kernel(U), w, square, tei, ok)
     ok &= ~bad
     tei[~ok] = np.nan
     return tei, ok
