@@ -343,18 +343,23 @@ def reproduce(
         console.print(f"[bold]{rep.paper.title}[/bold]\nmodel variant used: [bold]{rep.variant}[/bold]")
         for name in dict.fromkeys(r.table for r in rep.rows):
             console.print(_comparison_table(rep, name))
-        lines.append(f"{rep.paper.key} ({rep.variant}): mean |rel. error| E_min "
-                     f"{100 * rep.mean_abs_rel_error('E_min'):.1f} %, E_max {100 * rep.mean_abs_rel_error('E_max'):.1f} %")  # fmt: skip
+        lines.append(f"{rep.paper.key} ({rep.variant}): {_mean_errors(rep)}")
         base = defaults.get(rep.paper.key)
         if base:
-            lines.append(f"{rep.paper.key} (default, physically consistent model): mean |rel. error| E_min "
-                         f"{100 * base.mean_abs_rel_error('E_min'):.1f} %, E_max {100 * base.mean_abs_rel_error('E_max'):.1f} %")  # fmt: skip
+            lines.append(f"{rep.paper.key} (default, physically consistent model): {_mean_errors(base)}")
         lines += [f"  {'PASS' if ok else 'FAIL'}: {text}" for text, ok in rep.claims()]
     console.print("\n".join(lines))
     if json_file:
         _write_json(json_file, rp.to_json(reps, defaults))
     if out:
         _write_reproduction(out, reps, lines)
+
+
+def _mean_errors(rep: Any) -> str:
+    from .reproduce import RELATIVE_KEYS
+
+    keys = [k for k in RELATIVE_KEYS if k in rep.rows[0].paper]
+    return "mean |rel. error| " + ", ".join(f"{k} {100 * rep.mean_abs_rel_error(k):.1f} %" for k in keys)
 
 
 def _write_reproduction(out: Path, reps: list[Any], summary: list[str]) -> None:
