@@ -58,9 +58,11 @@ def _line(A, B, s, sd, sdd):
 
 
 def _reduction(P):
-    """K_r [-, -, rad/m]: motor turns 1/k_r times per joint turn; joint 3 a ball screw of lead [m/rev]."""
+    """K_r [-, -, rad/m]: motor turns 1/k_r times per joint turn; joint 3: 1/k_r3 rad per m, or a
+    ball screw of lead [m/rev] behind the 1/k_r3 gear."""
     K = 1.0 / np.array(P.k_r)
-    K[2] *= 2 * np.pi / P.screw_lead
+    if P.screw_reading == "lead":
+        K[2] *= 2 * np.pi / P.screw_lead
     return K
 
 
@@ -279,7 +281,7 @@ def _work_balance(robot, A, B, T=0.8, t_end=None, n_nodes=40):
 
 @pytest.mark.parametrize(
     "overrides",
-    [{}, {"f_s": 0.0, "f_v": 0.0}, {"motor3_mount": "quill", "m_p": 3.0, "screw_lead": 2.0}],
+    [{}, {"f_s": 0.0, "f_v": 0.0}, {"motor3_mount": "quill", "m_p": 3.0, "screw_reading": "lead", "screw_lead": 2.0}],
     ids=["default", "frictionless", "quill+payload"],
 )
 def test_energy_balance_rest_to_rest(make, overrides):
@@ -430,7 +432,8 @@ def test_electric_power_is_eq23(make, variant):
     assert tr.feasible
     printed_ratio = P.ratio_reading == "printed"
     K = np.array(P.k_r) if printed_ratio else 1 / np.array(P.k_r)
-    K[2] *= 2 * np.pi / P.screw_lead
+    if P.screw_reading == "lead":
+        K[2] *= 2 * np.pi / P.screw_lead
     eta = np.array(P.eta_r)
     tau, qd = tr.tau, tr.qd
     if P.gear_efficiency == "printed":
@@ -464,7 +467,8 @@ def test_table1_is_shipped_as_printed(scara):
     P = scara.params
     assert P.a == (0.35, 0.35) and P.m_l == (9.0, 8.0, 1.0) and P.m_m == (7.1, 6.3, 2.5)
     np.testing.assert_allclose(P.k_r, (1 / 80, 1 / 50, 1 / 50))
-    np.testing.assert_allclose(P.K_r, (80, 50, 2 * np.pi / 0.02 * 50))
+    np.testing.assert_allclose(P.K_r, (80, 50, 50))
+    np.testing.assert_allclose(scara.with_overrides(screw_reading="lead").params.K_r, (80, 50, 2 * np.pi / 0.02 * 50))
     assert P.k_e == (0.16, 0.16, 0.12) and P.k_t == (0.28, 0.28, 0.21) and P.R == (0.39, 0.39, 1.67)
     assert scara.regeneration == "per_axis"
     assert abs(P.r_in - 0.35 * 2 * np.cos(np.radians(75))) < 1e-12 and P.r_out == 0.7

@@ -105,7 +105,7 @@ class ScaraParameters(Parameters):
         "2 pi/lead * 50) or K_r = k_r as printed (1/80, 1/50, 2 pi/lead / 50)",
     )
     screw_reading: Literal["lead", "table"] = Field(
-        "lead",
+        "table",
         description="joint 3: a ball screw of screw_lead behind the 1/k_r3 gear (K_r3 = 2 pi/lead / k_r3), "
         "or k_r3 read as the whole transmission in m/rad (K_r3 = 1/k_r3 = 50 rad/m)",
     )
