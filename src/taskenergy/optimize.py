@@ -158,7 +158,7 @@ def optimize_placement(
     seed: int = 0,
     tolerance: float = 0.02,
     popsize: int = 10,
-    maxiter: int = 60,
+    maxiter: int | None = None,
 ) -> OptimumResult:
     """Minimise the energy of ``task`` over the variables in ``bounds``.
 
@@ -173,6 +173,8 @@ def optimize_placement(
         mode), ``E_c``, ``E_e`` or ``E_bus`` (shared DC bus).
     seed : random seed; the same seed gives the same answer.
     tolerance : relative band above the optimum that counts as near-optimal.
+    popsize, maxiter : differential-evolution population factor and generations
+        (default 30 generations per free variable).
     """
     check_bounds(bounds)
     names = list(bounds)
@@ -184,8 +186,9 @@ def optimize_placement(
     hi = np.array([bounds[k][1] for k in names])
     ev = Evaluator(robot, task, names, fixed, measure, objective)
     de = differential_evolution(
-        ev.penalised, list(zip(lo, hi)), seed=seed, popsize=popsize, maxiter=maxiter,
+        ev.penalised, list(zip(lo, hi)), seed=seed, popsize=popsize, maxiter=maxiter or 30 * len(names),
         vectorized=True, updating="deferred", polish=False, tol=1e-6, init="sobol",
+        strategy="randtobest1bin",
     )  # fmt: skip
     x0 = de.x
     if objective == "tei":
