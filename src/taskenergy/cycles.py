@@ -16,23 +16,21 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
 from .energy import EnergyArrays
-from .errors import InputError, describe_validation_error
+from .errors import InputError, ValidatedModel
 from .motion import MotionLaw
 from .pipeline import run_pipeline, run_segment
 from .robots.base import RobotModel
 from .tasks import SegmentTask
 
 
-class Waypoint(BaseModel):
+class Waypoint(ValidatedModel):
     """A point of the cycle in the task frame [m] and the dwell at rest there [s]."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     x: float = 0.0
     y: float = 0.0
@@ -40,23 +38,21 @@ class Waypoint(BaseModel):
     dwell: float = Field(0.0, ge=0.0, description="time at rest after arriving [s]")
 
 
-class Segment(BaseModel):
+class Segment(ValidatedModel):
     """The motion from one waypoint to the next: law and planning space."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     law: MotionLaw = MotionLaw()
     space: Literal["operational", "joint"] = "operational"
 
 
-class CycleTask(BaseModel):
+class CycleTask(ValidatedModel):
     """A cycle of rest-to-rest segments through ``waypoints`` (at least 2).
 
     ``segments`` has one entry per move (len(waypoints) - 1), or a single
     entry used for every move; ``n_samples`` time samples per move.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    input_name: ClassVar[str] = "cycle"
 
     name: str = "cycle"
     waypoints: list[Waypoint] = Field(min_length=2)
@@ -74,13 +70,6 @@ class CycleTask(BaseModel):
                 raise ValueError(f"waypoints[{k}] and waypoints[{k + 1}]: a move needs two distinct points")
         return self
 
-    @classmethod
-    def build(cls, **values: object) -> CycleTask:
-        """Validated constructor raising an ``InputError`` that names the field."""
-        try:
-            return cls(**values)
-        except ValidationError as exc:
-            raise describe_validation_error(exc, "cycle") from None
 
     @classmethod
     def from_toml(cls, path: str | Path) -> CycleTask:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from pydantic import ValidationError
+from typing import Any, ClassVar, Self
+
+from pydantic import BaseModel, ConfigDict, ValidationError
 
 
 class InputError(ValueError):
@@ -21,3 +23,20 @@ def describe_validation_error(exc: ValidationError, where: str) -> InputError:
         value = err.get("input", "missing")
         lines.append(f"{where}.{field} = {value!r}: {err['msg']}")
     return InputError("invalid input:\n  " + "\n  ".join(lines))
+
+
+class ValidatedModel(BaseModel):
+    """A frozen input model whose :meth:`build` raises :class:`InputError` naming the field."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    #: Prefix of the field names in error messages, e.g. "task".
+    input_name: ClassVar[str] = "input"
+
+    @classmethod
+    def build(cls, **values: Any) -> Self:
+        """Validated constructor that raises an ``InputError`` naming the field."""
+        try:
+            return cls(**values)
+        except ValidationError as exc:
+            raise describe_validation_error(exc, cls.input_name) from None

@@ -6,12 +6,12 @@ path (a straight line in operational space here).
 
 from __future__ import annotations
 
-from typing import Literal, NamedTuple
+from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
-from .errors import InputError, describe_validation_error
+from .errors import InputError, ValidatedModel
 
 
 class Samples(NamedTuple):
@@ -25,7 +25,7 @@ class Samples(NamedTuple):
     w: np.ndarray
 
 
-class MotionLaw(BaseModel):
+class MotionLaw(ValidatedModel):
     """A rest-to-rest time law.
 
     Attributes
@@ -40,7 +40,7 @@ class MotionLaw(BaseModel):
         t1 + t3 <= T (trapezoidal law only).
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    input_name: ClassVar[str] = "motion"
 
     kind: Literal["trapezoidal", "poly3", "poly5"] = "trapezoidal"
     T: float = Field(0.150, gt=0, description="execution time [s]")
@@ -56,13 +56,6 @@ class MotionLaw(BaseModel):
             )
         return self
 
-    @classmethod
-    def build(cls, **values: object) -> MotionLaw:
-        """Validated constructor that raises an ``InputError`` naming the field."""
-        try:
-            return cls(**values)
-        except ValidationError as exc:
-            raise describe_validation_error(exc, "motion") from None
 
     def phases(self) -> list[tuple[float, float]]:
         """Intervals [s] inside which the acceleration is smooth (it may jump between them)."""

@@ -8,12 +8,12 @@ angle theta from the segment OC.  The end effector travels from P_A to P_B.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field
 
-from .errors import InputError, describe_validation_error
+from .errors import InputError, ValidatedModel
 from .motion import MotionLaw
 
 #: Placement variables, their unit and allowed range.
@@ -25,10 +25,10 @@ PLACEMENT_VARIABLES = {
 }
 
 
-class SegmentTask(BaseModel):
+class SegmentTask(ValidatedModel):
     """A straight move of length ``L`` [m] timed by ``law``, sampled ``n_samples`` times."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    input_name: ClassVar[str] = "task"
 
     L: float = Field(0.150, gt=0, description="path length [m]")
     law: MotionLaw = MotionLaw()
@@ -40,13 +40,6 @@ class SegmentTask(BaseModel):
         "inverse kinematics of the end points (joint)",
     )
 
-    @classmethod
-    def build(cls, **values: object) -> SegmentTask:
-        """Validated constructor that raises an ``InputError`` naming the field."""
-        try:
-            return cls(**values)
-        except ValidationError as exc:
-            raise describe_validation_error(exc, "task") from None
 
     def time_grid(self) -> np.ndarray:
         """Time samples [s], shape (n_samples,)."""
