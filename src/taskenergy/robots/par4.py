@@ -1,8 +1,8 @@
 """Par4-family 4-DOF delta-like parallel robot (Scalera et al. 2020, "Par4 paper").
 
 Kinematics (Eqs. 1-10), lumped-mass dynamics (Eqs. 11-15) and the parameter
-set of Tables 1-2.  Each equation is one compiled function; the batch kernel
-:func:`_dynamics_kernel` calls them for every placement and time sample.
+set of Tables 1-2.  Each equation is one compiled function; the robot hooks
+below call them for every time sample of every placed task.
 
 Frame and conventions (docs/model-notes.md, Par4 section): base frame O with z
 up; motor i sits at P_i = OP (sx_i, sy_i)/sqrt(2) at height z_P, numbered
@@ -10,7 +10,13 @@ counter-clockwise from the (-,-) quadrant, so sx = (-1, 1, 1, -1) and
 sy = (-1, -1, 1, 1); the upper arm swings in the vertical plane through O and
 P_i and ``q_i`` is measured from the horizontal, positive downwards (the
 convention that makes Eq. 4 the closure equation).  The fourth DOF (the
-end-effector rotation) is held at zero.
+end-effector rotation) is held at zero in operational-space planning; in
+joint-space planning it follows from the joints by forward kinematics.
+
+The robot hooks of :mod:`taskenergy.robots.base` are :func:`par4_trajectory`
+(operational space), :func:`par4_joint_trajectory` (joint space) and
+:func:`par4_task_inertia`; they share the leg stage (Eqs. 5, 8, 9, 11) and
+the platform stage (Eqs. 13-15).
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ from __future__ import annotations
 from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
-from numba import types
+from numba import njit, types
 from numba.extending import overload
 from pydantic import Field
 
@@ -152,11 +158,16 @@ def joint_angle(I, L, K, printed_arcsin, with_angle):
     branch with the elbow outside the line P_i B_i.  ``printed_arcsin`` uses
     the 2 arcsin printed in the paper, which does not solve Eq. 3.
 
+    Where I <= 0 (the platform below the motor) t is evaluated as the equal
+    (K + L) / (sqrt(Delta) - I), which does not lose precision where K ~ L.
+
     Returns (q, cos q, sin q); cos q and sin q come from t without further
     transcendental calls, q itself only if ``with_angle`` (else 0).  Where
     Delta < 0 (out of reach) the square root makes all three NaN.
     """
-    t = (-I - np.sqrt(I * I - K * K + L * L)) / (K - L)
+    root = np.sqrt(I * I - K * K + L * L)
+    # the same root of (K - L) t^2 + 2 I t + (K + L) = 0 written without cancellation
+    t = (K + L) / (root - I) if I <= 0.0 else (-I - root) / (K - L)
     if printed_arcsin:
         r = np.sqrt(1.0 - t * t)  # NaN where |t| > 1: arcsin undefined
         q = 2.0 * np.arcsin(t) if with_angle else 0.0 * r
@@ -350,13 +361,22 @@ class Par4Kernel(NamedTuple):
 
 # Rows of the scratch buffer used by the Par4 hooks: J_X (row-major, 16 rows),
 # J_q, tau_act, tau_gravity (4 each), the J_X condition measure, and for the
-# joint-space hook cos q, sin q and the closure residuals of each leg.
+# joint-space hook and the inertia cos q, sin q and a 4-vector (the closure
+# residuals, then right-hand sides of Eqs. 7 and 10); 41 of WORK_ROWS = 48.
 _JX, _JQ, _TACT, _TGRAV, _COND, _CQ, _SQ, _RES = 0, 16, 20, 24, 28, 29, 33, 37
 
-#: Newton forward kinematics: largest step [m, rad] taken as converged, and
-#: the iteration cap per sample.
-FK_TOL = 1e-13
+#: Newton forward kinematics: largest step [m] taken as converged, and at
+#: the round-off floor, the iteration cap per sample, and the longest step
+#: taken at once [m], [rad].
+FK_TOL, FK_FLOOR = 1e-13, 1e-11
 FK_ITERATIONS = 40
+FK_MAX_SHIFT, FK_MAX_TURN = 0.3, 1.0
+
+#: The policy of :data:`kernel` without ``inline="always"``, for the forward
+#: kinematics and J_X^-1 b of the joint-space hook: called, not inlined, they
+#: cut its compile time at no measurable run-time cost (numba types inlined
+#: code once per call site, and these hold most of the hook's tuple code).
+_called = njit(cache=True, error_model="numpy", nogil=True)
 
 
 # --------------------------------------------------------------------------
@@ -495,7 +515,7 @@ def _par4_operational_trajectory(k, p, pd, pdd, work, out, full):
     return None
 
 
-@kernel
+@_called
 def _jx_solve(inv, work, row, t):
     """J_X^-1 b for b = work[row:row + 4, t], with ``inv`` = J_X^-T (row-major
     16-tuple), so (J_X^-1)_{c,i} = inv[4 i + c]."""
@@ -508,21 +528,25 @@ def _jx_solve(inv, work, row, t):
     )
 
 
-@kernel
+@_called
 def _forward_kinematics_sample(k, t, x, y, z, vt, work):
     """Newton's method on the closure equations (Eq. 3) in X = (x, y, z, vartheta) at sample t.
 
     The joint angles enter through ``work[_CQ + i, t], work[_SQ + i, t]``
     (cos q_i, sin q_i).  The residual r_i = |B_i - A_i|^2 - r_l^2 has the
     gradient 2 (row i of J_X) in X (Eqs. 1, 9), so the step is
-    dX = -J_X^-1 r / 2.  Starts from (x, y, z, vt); stops once the largest
-    step is at most FK_TOL [m or rad].
+    dX = -J_X^-1 r / 2, shortened to at most FK_MAX_SHIFT, FK_MAX_TURN.
+    Starts from (x, y, z, vt).  The step is measured by how far it moves the
+    platform joints B_i: max(|dp|, h/8 |dvartheta|) [m] (dB_i/dvartheta has
+    length h/8); converged once that is at most FK_TOL, or at most FK_FLOOR
+    and no longer halving (the round-off floor of an ill-conditioned J_X).
 
     Returns (converged, x, y, z, vt, J_X^-T, cond).  On return ``work`` holds
-    J_X and J_q (Eqs. 8-9) of the last iterate, at most FK_TOL from the
+    J_X and J_q (Eqs. 8-9) of the last iterate, a converged step from the
     solution.
     """
-    for _ in range(FK_ITERATIONS):
+    last = np.inf
+    for it in range(FK_ITERATIONS):
         c4, s4 = np.cos(0.25 * vt), np.sin(0.25 * vt)
         for i in range(4):
             M, N, dz = leg_pose(k, i, x, y, z, c4, s4)
@@ -534,13 +558,98 @@ def _forward_kinematics_sample(k, t, x, y, z, vt, work):
         inv, cond = _jx_inverse_transposed(work, t)
         ex, ey, ez, ev = _jx_solve(inv, work, _RES, t)
         dx, dy, dzz, dv = -0.5 * ex, -0.5 * ey, -0.5 * ez, -0.5 * ev
-        x, y, z, vt = x + dx, y + dy, z + dzz, vt + dv
-        step = max(max(abs(dx), abs(dy)), max(abs(dzz), abs(dv)))
-        if step <= FK_TOL:
-            return True, x, y, z, vt, inv, cond
-        if not step < 1.0:  # diverging, NaN (out of reach) or singular
-            break
-    return False, x, y, z, vt, inv, cond
+        shift = max(max(abs(dx), abs(dy)), abs(dzz))
+        step = max(shift, 0.125 * k.h * abs(dv))
+        # damped far from the solution, so that a cold start does not jump
+        # to another assembly mode or to vartheta + 8 pi
+        scale = min(1.0, min(FK_MAX_SHIFT / shift, FK_MAX_TURN / abs(dv)))
+        x, y, z, vt = x + scale * dx, y + scale * dy, z + scale * dzz, vt + scale * dv
+        converged = step <= FK_TOL or (step <= FK_FLOOR and step > 0.5 * last)
+        last = step
+        # stop when converged, on the last iteration, or on a step no pose of
+        # this robot needs (diverging, NaN out of reach, or singular); the one
+        # exit keeps ``inv`` defined
+        if converged or it == FK_ITERATIONS - 1 or not step < 10.0:
+            return converged, x, y, z, vt, inv, cond
+    raise AssertionError("unreachable")
+
+
+@kernel
+def _sphere_centre(k, i, cq, sq):
+    """A_i - b_i [m]: the centre of the sphere of radius r_l on which the end
+    effector lies when vartheta = 0 (b_i = B_i - p from Eq. 5, A_i from q_i)."""
+    M0, N0, dz0 = leg_pose(k, i, 0.0, 0.0, 0.0, 1.0, 0.0)  # B_i - P_i at p = 0
+    erx, ery = SX[i] / SQRT2, SY[i] / SQRT2
+    return k.r_u * cq * erx - M0, k.r_u * cq * ery - N0, -k.r_u * sq - dz0
+
+
+@kernel
+def _trilaterate(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, r):
+    """A point at distance r from a, b and c, and twice the area of the
+    triangle abc [m^2], which measures how well a, b, c determine it.
+
+    Of the two points, mirror images in the plane abc, the one below the
+    plane (on the side of -e_z) unless it misses distance r from d by more
+    than 1 um and the other one ten times less.
+    """
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    s = np.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = ux / s, uy / s, uz / s
+    wx, wy, wz = cx - ax, cy - ay, cz - az
+    ci = ux * wx + uy * wy + uz * wz
+    vx, vy, vz = wx - ci * ux, wy - ci * uy, wz - ci * uz
+    cj = np.sqrt(vx * vx + vy * vy + vz * vz)
+    vx, vy, vz = vx / cj, vy / cj, vz / cj
+    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    # in the frame (u, v, n) at a: b = (s, 0, 0), c = (ci, cj, 0), equal radii
+    s1 = 0.5 * s
+    s2 = (ci * ci + cj * cj - 2.0 * ci * s1) / (2.0 * cj)
+    s3 = np.sqrt(max(r * r - s1 * s1 - s2 * s2, 0.0))
+    if nz > 0.0:
+        s3 = -s3  # now m + s3 n is below the plane
+    mx, my, mz = ax + s1 * ux + s2 * vx, ay + s1 * uy + s2 * vy, az + s1 * uz + s2 * vz
+    below = abs(np.sqrt((mx + s3 * nx - dx) ** 2 + (my + s3 * ny - dy) ** 2 + (mz + s3 * nz - dz) ** 2) - r)
+    above = abs(np.sqrt((mx - s3 * nx - dx) ** 2 + (my - s3 * ny - dy) ** 2 + (mz - s3 * nz - dz) ** 2) - r)
+    if below > 1e-6 and above < 0.1 * below:  # not both round-off: coplanar centres
+        s3 = -s3
+    return s * cj, mx + s3 * nx, my + s3 * ny, mz + s3 * nz
+
+
+@_called
+def _forward_kinematics_cold(k, work):
+    """A start for the pose at sample 0, where no previous solution exists;
+    ``work[_CQ + i, 0], work[_SQ + i, 0]`` hold cos q_i, sin q_i.
+
+    Newton's method from a fixed guess can converge to another assembly mode
+    (or not at all) for targets far from the guess, so the start comes from
+    the closed-form forward kinematics of the translation: at vartheta = 0
+    each B_i = p + b_i with b_i constant (Eq. 5), so p lies on the four
+    spheres |p - (A_i - b_i)| = r_l.  Three of them (the triple of largest
+    triangle) meet in two points, mirror images in the plane of the three
+    centres.  The working mode is the one below it (the platform hangs below
+    the elbows); only when the other point fits the fourth sphere far better
+    is it taken instead (arms raised high).  Where the four centres are
+    coplanar (q_1 = q_2 and q_3 = q_4, say) both points are exact solutions:
+    the fourth sphere cannot tell the assembly modes apart.
+    Returns that start (x, y, z, vartheta = 0) for Newton's method, which
+    then solves for all four legs and vartheta.
+    """
+    ax, ay, az = _sphere_centre(k, 0, work[_CQ, 0], work[_SQ, 0])
+    bx, by, bz = _sphere_centre(k, 1, work[_CQ + 1, 0], work[_SQ + 1, 0])
+    cx, cy, cz = _sphere_centre(k, 2, work[_CQ + 2, 0], work[_SQ + 2, 0])
+    dx, dy, dz = _sphere_centre(k, 3, work[_CQ + 3, 0], work[_SQ + 3, 0])
+    r = k.r_l
+    s0, x0, y0, z0 = _trilaterate(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, r)
+    s1, x1, y1, z1 = _trilaterate(bx, by, bz, cx, cy, cz, dx, dy, dz, ax, ay, az, r)
+    s2, x2, y2, z2 = _trilaterate(cx, cy, cz, dx, dy, dz, ax, ay, az, bx, by, bz, r)
+    s3, x3, y3, z3 = _trilaterate(dx, dy, dz, ax, ay, az, bx, by, bz, cx, cy, cz, r)
+    if s1 > s0:
+        s0, x0, y0, z0 = s1, x1, y1, z1
+    if s2 > s0:
+        s0, x0, y0, z0 = s2, x2, y2, z2
+    if s3 > s0:
+        s0, x0, y0, z0 = s3, x3, y3, z3
+    return x0, y0, z0, 0.0
 
 
 @kernel
@@ -548,27 +657,40 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     """Forward kinematics and inverse dynamics (Eqs. 3, 7-15) along one joint-space trajectory.
 
     q, qd, qdd : (4, n) [rad, rad/s, rad/s^2].  Per sample: the pose X =
-    (x, y, z, vartheta) by Newton on Eq. 3 (warm-started from the previous
-    sample, the first from (0, 0, -0.9, 0)); the operational velocity
-    Xd = J_X^-1 J_q qd (Eq. 7) and acceleration from Eq. 10 rearranged,
+    (x, y, z, vartheta) by Newton on Eq. 3, warm-started from the previous
+    samples' solutions (linear extrapolation 2 X[t-1] - X[t-2], which saves
+    a third of the iterations; the first sample from the closed-form
+    solution at vartheta = 0, :func:`_forward_kinematics_cold`); the
+    operational velocity Xd = J_X^-1 J_q qd (Eq. 7) and acceleration from
+    Eq. 10 rearranged,
     J_X Xdd = J_q qdd + Jd_q qd - Jd_X Xd, whose velocity terms are
     J_q times :func:`joint_acceleration` at Xdd = 0; then Eqs. 11-15 with
     the actual vartheta, its rate and acceleration (the fourth joint moves
     the end-effector rotation in joint-space planning).
 
     Writes ``pos`` (3, n) = (x, y, z) [m] and ``out`` (6, 4, n) (rows q, qd,
-    qdd copied, tau, tau_gravity, tau_friction).  Returns False where Newton
-    does not converge (out of reach) or J_q, J_X is singular (the tolerances
-    of :func:`par4_trajectory`).
+    qdd copied, tau, tau_gravity, tau_friction; all rows whatever ``full``).
+    Returns False where Newton does not converge (out of reach) or J_q, J_X
+    is singular (the tolerances of :func:`par4_trajectory`).
+
+    The platform's own inertia about vartheta is 0 as in the operational hook
+    (Eq. 13 gives none); the payload's I_p (Eq. 14) acts on vartheta_ddot.
     """
     n = q.shape[1]
-    x, y, z, vt = 0.0, 0.0, -0.9, 0.0
     for t in range(n):
         for i in range(4):
             work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
-        ok, x, y, z, vt, inv, cond = _forward_kinematics_sample(k, t, x, y, z, vt, work)
+    x, y, z, vt = _forward_kinematics_cold(k, work)
+    ex, ey, ez, ev = 0.0, 0.0, 0.0, 0.0  # last change of the pose: linear predictor
+    for t in range(n):
+        ok, xn, yn, zn, vn, inv, cond = _forward_kinematics_sample(
+            k, t, x + ex, y + ey, z + ez, vt + ev, work
+        )
         if not ok:
             return False
+        if t > 0:
+            ex, ey, ez, ev = xn - x, yn - y, zn - z, vn - vt
+        x, y, z, vt = xn, yn, zn, vn
         work[_COND, t] = cond
         pos[0, t], pos[1, t], pos[2, t] = x, y, z
         # Eq. 7: J_X Xd = J_q qd
@@ -596,7 +718,7 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     return _actuation_regular(k, work, n) and _platform_regular(k, work, n)
 
 
-@overload(joint_trajectory, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+@overload(joint_trajectory, jit_options={"cache": True, "error_model": "numpy"})
 def _par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, q, qd, qdd, work, out, pos, full: par4_joint_trajectory(
@@ -623,15 +745,21 @@ def par4_task_inertia(k, p, q, have_q, work, G):
     n = p.shape[1]
     c4, s4 = 1.0, 0.0
     m = k.m_inertia + k.m_p
+    if have_q:
+        for i in range(4):
+            for t in range(n):
+                work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
+    else:
+        for i in range(4):
+            for t in range(n):
+                M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
+                I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], k.r_u, k.r_l)
+                q[i, t], work[_CQ + i, t], work[_SQ + i, t] = joint_angle(I, L, K, k.printed_arcsin, True)
     for t in range(n):
         gxx, gxy, gyy = 0.0, 0.0, 0.0
         for i in range(4):
             M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
-            if have_q:
-                cq, sq = np.cos(q[i, t]), np.sin(q[i, t])
-            else:
-                I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], k.r_u, k.r_l)
-                q[i, t], cq, sq = joint_angle(I, L, K, k.printed_arcsin, True)
+            cq, sq = work[_CQ + i, t], work[_SQ + i, t]
             jq, rlx, rly, rlz, j3 = leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4)
             work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = rlx, rly
             work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = rlz, j3
@@ -645,7 +773,7 @@ def par4_task_inertia(k, p, q, have_q, work, G):
     return _actuation_regular(k, work, n) and _platform_regular(k, work, n)
 
 
-@overload(task_inertia, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+@overload(task_inertia, jit_options={"cache": True, "error_model": "numpy"})
 def _par4_task_inertia(k, p, q, have_q, work, G):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, p, q, have_q, work, G: par4_task_inertia(k, p, q, have_q, work, G)

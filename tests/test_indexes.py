@@ -1,0 +1,101 @@
+"""Local and Trajectory Energy Indexes (SCARA paper, Eqs. 1-11)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from taskenergy import get_robot
+from taskenergy.indexes import ellipse_axes, lei_ellipse, lei_quadratic, trajectory_energy_index
+from taskenergy.motion import MotionLaw
+from taskenergy.sweep import energy_map
+from taskenergy.tasks import SegmentTask
+
+
+def _random_G(rng):
+    A = rng.normal(size=(2, 2))
+    return A @ A.T + 0.1 * np.eye(2)
+
+
+def _ellipse_point(G, u):
+    """E on the ellipse v^T G v = 1 along the unit direction u, by bisection on the ray."""
+    lo, hi = 0.0, 1e3
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mid * mid * (u @ G @ u) < 1.0 else (lo, mid)
+    return lo * u
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_eq11_equals_the_direct_distance_and_the_quadratic_form(seed):
+    rng = np.random.default_rng(seed)
+    G = _random_G(rng)
+    a, b, phi = ellipse_axes(G[0, 0], G[0, 1], G[1, 1])
+    lam = np.linalg.eigvalsh(G)
+    assert a == pytest.approx(1 / np.sqrt(lam[0])) and b == pytest.approx(1 / np.sqrt(lam[1]))
+    for theta in rng.uniform(-np.pi, np.pi, 20):
+        u = np.array([np.cos(theta), np.sin(theta)])
+        direct = 1.0 / np.linalg.norm(_ellipse_point(G, u))  # Eq. 6: 1 / |P - E|
+        assert lei_ellipse(a, b, phi, theta) == pytest.approx(direct, rel=1e-9)  # Eq. 11
+        assert lei_quadratic(G[0, 0], G[0, 1], G[1, 1], u[0], u[1]) == pytest.approx(direct, rel=1e-9)
+
+
+def test_minimum_lei_is_one_over_a_along_the_major_axis():
+    """Fig. 3 of the paper: a = 20, b = 2, phi = pi/6."""
+    a, b, phi = 20.0, 2.0, np.pi / 6
+    theta = np.linspace(-np.pi / 2, np.pi / 2, 20001)
+    lei = np.array([lei_ellipse(a, b, phi, t) for t in theta])
+    assert lei.min() == pytest.approx(1 / a, rel=1e-6)  # grid step 1.6e-4 rad
+    assert theta[np.argmin(lei)] == pytest.approx(phi, abs=1e-3)
+    assert lei.max() == pytest.approx(1 / b, rel=1e-6)
+    # the major-axis angle recovered from G
+    R = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
+    G = R @ np.diag([1 / a**2, 1 / b**2]) @ R.T
+    aa, bb, pp = ellipse_axes(G[0, 0], G[0, 1], G[1, 1])
+    assert (aa, bb) == pytest.approx((a, b)) and np.tan(pp) == pytest.approx(np.tan(phi))
+
+
+@pytest.mark.parametrize("robot_name", ["scara", "par4"])
+def test_lei_is_twice_the_kinetic_energy_per_unit_speed(robot_name):
+    """LEI^2 = u^T G u = 2 K / |v|^2 for planar motion (Eqs. 2-4), per robot."""
+    robot = get_robot(robot_name)
+    rng = np.random.default_rng(1)
+    z = -0.1 if robot_name == "scara" else -0.9
+    r = rng.uniform(0.3, 0.5, 6)
+    a = rng.uniform(-np.pi, np.pi, 6)
+    p = np.stack([r * np.cos(a), r * np.sin(a), np.full(6, z)], axis=-1)
+    v = rng.normal(size=(6, 3))
+    v[:, 2] = 0.0
+    G, ok = robot.task_inertia(p[:, None, :])
+    jt = robot.dynamics_operational(p[:, None, :], v[:, None, :], np.zeros_like(v)[:, None, :])
+    assert ok.all() and jt.feasible.all()
+    K = robot.kinetic_energy(jt.q[:, 0], jt.qd[:, 0], p, v)
+    vv = v[:, :2]
+    np.testing.assert_allclose(np.einsum("ni,nij,nj->n", vv, G[:, 0], vv), 2 * K, rtol=1e-9)
+
+
+def test_tei_is_the_time_mean_of_the_lei():
+    """Eq. 7: TEI of a straight move equals the trapezoidal mean of sqrt(u^T G u)."""
+    robot = get_robot("scara")
+    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly5", T=0.8), n_samples=101)
+    A, B = task.endpoints(0.5, 0.0, 1.2, -0.1)
+    tei, ok = trajectory_energy_index(robot, task, A, B)
+    t, s, _, _, w = task.law.sample(task.n_samples)
+    p = A[:, None, :] + s[None, :, None] * (B - A)[:, None, :]
+    G, _ = robot.task_inertia(p)
+    u = (B - A)[0, :2] / np.linalg.norm((B - A)[0, :2])
+    lei = np.sqrt(np.einsum("i,kij,j->k", u, G[0], u))
+    assert ok[0] and tei[0] == pytest.approx((w @ lei) / t[-1], rel=1e-12)
+    square, _ = trajectory_energy_index(robot, task, A, B, lei="square")
+    assert square[0] == pytest.approx((w @ lei**2) / t[-1], rel=1e-12)
+
+
+def test_tei_map_tracks_the_energy_map():
+    """The paper's claim on a coarse map: TEI and energy correlate, minima close."""
+    robot = get_robot("scara")
+    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=60)
+    ds = energy_map(robot, task, d=np.linspace(0.1, 0.7, 25), phi=0.0, theta=np.linspace(0, np.pi, 25), z=-0.1, tei=True)
+    both = np.isfinite(ds.energy.values) & np.isfinite(ds.TEI.values)
+    assert both.sum() > 100
+    assert np.corrcoef(ds.energy.values[both], ds.TEI.values[both])[0, 1] > 0.8
+    assert np.array_equal(np.isfinite(ds.TEI.values), np.isfinite(ds.energy.values))
