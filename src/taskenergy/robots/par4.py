@@ -30,7 +30,7 @@ from pydantic import Field
 
 from .._jit import kernel
 from ..drives import DriveArrays
-from .base import Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia
+from .base import WORK_ROWS, Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia
 
 SQRT2 = np.sqrt(2.0)
 #: Quadrant signs of the motor positions and the leg constants of Eq. 5.
@@ -653,6 +653,18 @@ def _forward_kinematics_cold(k, work):
 
 
 @kernel
+def _forward_kinematics_points(k, q, work, X):
+    """Pose X (n, 4) = (x, y, z, vartheta) of independent joint vectors q (n, 4):
+    each from the closed-form start and Newton's method; NaN where it fails."""
+    for a in range(q.shape[0]):
+        for i in range(4):
+            work[_CQ + i, 0], work[_SQ + i, 0] = np.cos(q[a, i]), np.sin(q[a, i])
+        x, y, z, vt = _forward_kinematics_cold(k, work)
+        ok, x, y, z, vt, _, _ = _forward_kinematics_sample(k, 0, x, y, z, vt, work)
+        X[a, 0], X[a, 1], X[a, 2], X[a, 3] = (x, y, z, vt) if ok else (np.nan, np.nan, np.nan, np.nan)
+
+
+@kernel
 def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     """Forward kinematics and inverse dynamics (Eqs. 3, 7-15) along one joint-space trajectory.
 
@@ -879,30 +891,17 @@ class Par4(RobotModel):
         )  # fmt: skip
         return out.reshape(shape)
 
-    def forward_kinematics(self, q: np.ndarray, iterations: int = 50) -> np.ndarray:
-        """Numerical forward kinematics (Newton on Eq. 3 in x, y, z, vartheta).
+    def forward_kinematics(self, q: np.ndarray) -> np.ndarray:
+        """Numerical forward kinematics (closed-form start at vartheta = 0, then Newton on Eq. 3).
 
-        q : (..., 4) [rad] -> p : (..., 3) [m]; NaN where Newton does not converge.
-        The rotation vartheta is solved for too and must come out ~0 for joint
-        values produced by :meth:`inverse_kinematics`.
+        q : (..., 4) [rad] -> p : (..., 3) [m]; NaN where Newton does not
+        converge.  The rotation vartheta is solved for too (``last_vartheta``)
+        and must come out ~0 for joint values produced by :meth:`inverse_kinematics`.
         """
         q = np.asarray(q, dtype=float)
-        flat = q.reshape(-1, 4)
-        X = np.tile([0.0, 0.0, -0.9, 0.0], (flat.shape[0], 1))
-        h = 1e-7
-        for _ in range(iterations):
-            r = self.closure_residuals(flat, X)
-            Jn = np.empty((flat.shape[0], 4, 4))
-            for c in range(4):
-                dX = np.zeros(4)
-                dX[c] = h
-                Jn[:, :, c] = (self.closure_residuals(flat, X + dX) - self.closure_residuals(flat, X - dX)) / (2 * h)
-            step = np.linalg.solve(Jn, r[..., None])[..., 0]
-            X = X - step
-            if np.all(np.abs(step) < 1e-14):
-                break
-        bad = np.any(np.abs(self.closure_residuals(flat, X)) > 1e-9, axis=-1)
-        X[bad] = np.nan
+        flat = np.ascontiguousarray(q.reshape(-1, 4))
+        X = np.empty_like(flat)
+        _forward_kinematics_points(self.kernel_params(), flat, np.zeros((WORK_ROWS, 16)), X)
         self.last_vartheta = X[:, 3].reshape(q.shape[:-1])
         return X[:, :3].reshape(q.shape[:-1] + (3,))
 
