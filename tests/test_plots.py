@@ -110,3 +110,26 @@ def test_plot_trajectory(robot, tmp_path):
     tau_ax = fig.axes[2]
     np.testing.assert_allclose(tau_ax.get_lines()[0].get_ydata(), res.tau[:, 0])
     assert save_figure(fig, tmp_path / "traj.png").stat().st_size > 0
+
+
+def test_orientation_arrows_and_inertia_ellipses(tmp_path):
+    """SCARA paper Figs. 7 and 9: one arrow per distance plus the best; one ellipse per path sample."""
+    from taskenergy.motion import MotionLaw
+    from taskenergy.plots import plot_inertia_ellipses, plot_optimal_orientations
+
+    robot = get_robot("scara")
+    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=30)
+    ds = energy_map(robot, task, d=np.linspace(0.3, 0.7, 9), phi=0.0, theta=np.linspace(0, np.pi, 13), z=-0.1)
+    fig = plot_optimal_orientations(ds, robot, n_arrows=5)
+    arrows = [t for t in fig.axes[0].texts if getattr(t, "arrow_patch", None) is not None]
+    rows = [ds.energy.sel(d=d, method="nearest") for d in np.linspace(0.3, 0.7, 5)]
+    feasible_rows = sum(bool(np.isfinite(r.values).any()) for r in rows)
+    assert feasible_rows >= 3 and len(arrows) == feasible_rows + 1  # one per distance + the best
+    best = ds.energy.where(ds.energy == ds.energy.min(), drop=True)
+    assert f"{float(best.theta.values.ravel()[0]):.3f}" in fig.axes[0].get_title()
+    where = {"d": 0.6, "phi": 0.0, "theta": 1.8, "z": -0.1}
+    fig2 = plot_inertia_ellipses(robot, task, {"one": where}, n_points=7)
+    ellipses = [ln for ln in fig2.axes[0].lines if len(ln.get_xdata()) == 100]
+    assert len(ellipses) == 7
+    save_figure(fig2, tmp_path / "e.png")
+    assert (tmp_path / "e.png").stat().st_size > 1000

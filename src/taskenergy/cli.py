@@ -293,6 +293,22 @@ def map_(
             path = stem.with_name(f"{stem.name}_{var}.png") if tei else stem.with_suffix(".png")
             save_figure(plot_map(ds, var=var, panel=c.panels), path)
             console.print(f"wrote {path}")
+        if set(ds.energy.dims) == {"d", "theta"}:
+            _write_task_figures(r, task, ds, stem)
+
+
+def _write_task_figures(robot: RobotModel, task: SegmentTask, ds: Any, stem: Path) -> None:
+    """Optimal orientation per distance (SCARA paper, Fig. 7) and inertia ellipses
+    along the minimum- and maximum-energy tasks (Fig. 9) of a (d, theta) map."""
+    from .plots import plot_inertia_ellipses, plot_optimal_orientations, save_figure
+
+    save_figure(plot_optimal_orientations(ds, robot), stem.with_name(f"{stem.name}_orientations.png"))
+    where = {}
+    for label, row in (("maximum energy", extrema(ds)[0]), ("minimum energy", extrema(ds)[0])):
+        kind = "max" if label.startswith("maximum") else "min"
+        where[label] = {"d": row[f"d_{kind}"], "phi": float(ds.phi), "theta": row[f"theta_{kind}"], "z": float(ds.z)}
+    save_figure(plot_inertia_ellipses(robot, task, where), stem.with_name(f"{stem.name}_ellipses.png"))
+    console.print(f"wrote {stem.name}_orientations.png and {stem.name}_ellipses.png")
 
 
 def _comparison_table(rep: Any, table_name: str) -> Table:
@@ -374,7 +390,10 @@ def _write_reproduction(out: Path, reps: list[Any], summary: list[str]) -> None:
         for case_name, ds in rep.maps.items():
             stem = out / f"{rep.paper.key}_case{case_name}"
             save_map(ds, stem.with_suffix(".nc"))
-            save_figure(plot_map(ds, panel=rep.paper.cases[case_name].panels), stem.with_suffix(".png"))
+            panel = rep.paper.cases[case_name].panels
+            save_figure(plot_map(ds, panel=panel), stem.with_suffix(".png"))
+            if "TEI" in ds:
+                save_figure(plot_map(ds, var="TEI", panel=panel), stem.with_name(f"{stem.name}_TEI.png"))
     record.print("\n".join(summary))
     (out / "tables.txt").write_text(record.export_text())
     console.print(f"wrote tables.txt, NetCDF maps and PNG figures to {out}/")

@@ -326,3 +326,87 @@ def plot_pareto(ds: xr.Dataset) -> Figure:
         ax2.grid(alpha=0.3)
     fig.suptitle(f"{ds.attrs.get('robot', '')}: Pareto front ({ds.attrs.get('law', '')} law)")
     return fig
+
+
+def _workspace_circles(ax: Axes, robot) -> None:
+    """Dashed workspace limits of robots that have an annular workspace (r_in, r_out)."""
+    for name in ("r_in", "r_out"):
+        r = getattr(robot.params, name, None)
+        if r:
+            t = np.linspace(0, 2 * np.pi, 200)
+            ax.plot(r * np.cos(t), r * np.sin(t), "k--", lw=0.8)
+    ax.plot([0], [0], "o", color="red", ms=8, mfc="none", mew=2)
+    ax.set_aspect("equal")
+    ax.set(xlabel="x [m]", ylabel="y [m]")
+
+
+def plot_optimal_orientations(ds: xr.Dataset, robot, n_arrows: int = 15, d_range: tuple[float, float] | None = None) -> Figure:
+    """The minimum-energy orientation theta for each distance d, as arrows in the workspace (SCARA paper, Fig. 7).
+
+    ``ds`` is a map over (d, theta) at fixed phi and z; each arrow is the task
+    from its start to its end point; the overall optimum is drawn in blue.
+    """
+    from .tasks import segment_endpoints
+
+    e = ds["energy"].transpose("d", "theta")
+    lo, hi = d_range or (float(e.d.min()), float(e.d.max()))
+    fig = Figure(figsize=(6.5, 6), layout="constrained")
+    ax = fig.subplots()
+    _workspace_circles(ax, robot)
+    L, phi, z = ds.attrs["L"], float(ds.phi), float(ds.z)
+    best = (np.inf, None)
+    for d in np.linspace(lo, hi, n_arrows):
+        row = e.sel(d=d, method="nearest")
+        if np.all(np.isnan(row.values)):
+            continue
+        k = int(np.nanargmin(row.values))
+        theta, energy = float(row.theta[k]), float(row.values[k])
+        A, B = segment_endpoints(float(row.d), phi, theta, z, L)
+        if ds.attrs.get("reverse"):
+            A, B = B, A
+        ax.annotate("", B[0, :2], A[0, :2], arrowprops={"arrowstyle": "->", "color": "C3", "lw": 1.5})
+        if energy < best[0]:
+            best = (energy, (A, B, float(row.d), theta))
+    if best[1] is not None:
+        A, B, d, theta = best[1]
+        ax.annotate("", B[0, :2], A[0, :2], arrowprops={"arrowstyle": "->", "color": "C0", "lw": 2.5})
+        ax.set_title(f"{robot.name}: optimal orientation per distance; best θ = {theta:.3f} rad, "
+                     f"d = {d:.3f} m ({best[0]:.4g} J)", fontsize=9)  # fmt: skip
+    r = max(getattr(robot.params, "r_out", 0) or 0, hi + L)
+    ax.set(xlim=(-0.2 * r, 1.05 * r), ylim=(-0.6 * r, 0.6 * r))
+    return fig
+
+
+def plot_inertia_ellipses(robot, task, placements: dict[str, dict[str, float]], n_points: int = 9) -> Figure:
+    """Inertia ellipses v^T G v = 1 along tasks, e.g. the maximum- and minimum-energy ones (SCARA paper, Fig. 9).
+
+    ``placements`` maps a panel title to a placement {d, phi, theta, z}; on each
+    path, ``n_points`` samples (red crosses) carry the ellipse (blue, scaled to
+    a common size) and the vector r from P to E along the motion (green).
+    """
+    from .indexes import ellipse_axes
+
+    fig = Figure(figsize=(5.5 * len(placements), 5.5), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(placements)))
+    for ax, (title, where) in zip(axes, placements.items()):
+        A, B = task.endpoints(*(where[k] for k in ("d", "phi", "theta", "z")))
+        s = np.linspace(0, 1, n_points)
+        p = A[:, None, :] + s[None, :, None] * (B - A)[:, None, :]
+        G, ok = robot.task_inertia(p)
+        _workspace_circles(ax, robot)
+        ax.plot(p[0, :, 0], p[0, :, 1], "x", color="red")
+        if not ok[0]:
+            ax.set_title(f"{title}: infeasible")
+            continue
+        u = (B - A)[0, :2] / np.linalg.norm((B - A)[0, :2])
+        axes_ab = [ellipse_axes(g[0, 0], g[0, 1], g[1, 1]) for g in G[0]]
+        scale = 0.4 * task.L / max(a for a, _, _ in axes_ab)
+        t = np.linspace(0, 2 * np.pi, 100)
+        for (x, y, _), (a, b, phi), g in zip(p[0], axes_ab, G[0]):
+            ex = scale * (a * np.cos(t) * np.cos(phi) - b * np.sin(t) * np.sin(phi))
+            ey = scale * (a * np.cos(t) * np.sin(phi) + b * np.sin(t) * np.cos(phi))
+            ax.plot(x + ex, y + ey, color="C0", lw=0.8)
+            r = scale / np.sqrt(u @ g @ u)  # |P - E| = 1 / LEI, to the same scale
+            ax.arrow(x, y, r * u[0], r * u[1], color="green", width=0.002, length_includes_head=True)
+        ax.set_title(title + ", " + ", ".join(f"{k} = {v:.3g}" for k, v in where.items() if k in ("d", "theta")), fontsize=9)
+    return fig
