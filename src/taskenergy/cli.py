@@ -303,10 +303,11 @@ def _write_task_figures(robot: RobotModel, task: SegmentTask, ds: Any, stem: Pat
     from .plots import plot_inertia_ellipses, plot_optimal_orientations, save_figure
 
     save_figure(plot_optimal_orientations(ds, robot), stem.with_name(f"{stem.name}_orientations.png"))
-    where = {}
-    for label, row in (("maximum energy", extrema(ds)[0]), ("minimum energy", extrema(ds)[0])):
-        kind = "max" if label.startswith("maximum") else "min"
-        where[label] = {"d": row[f"d_{kind}"], "phi": float(ds.phi), "theta": row[f"theta_{kind}"], "z": float(ds.z)}
+    row = extrema(ds)[0]
+    where = {
+        f"{label} energy": {"d": row[f"d_{k}"], "phi": float(ds.phi), "theta": row[f"theta_{k}"], "z": float(ds.z)}
+        for label, k in (("maximum", "max"), ("minimum", "min"))
+    }
     save_figure(plot_inertia_ellipses(robot, task, where), stem.with_name(f"{stem.name}_ellipses.png"))
     console.print(f"wrote {stem.name}_orientations.png and {stem.name}_ellipses.png")
 
