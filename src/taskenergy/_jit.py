@@ -31,4 +31,4 @@ def _cache_dir() -> Path:
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = str(_cache_dir())
 
-kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always")
+kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath={"contract", "arcp", "reassoc", "nsz"})
