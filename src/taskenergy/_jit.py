@@ -10,6 +10,10 @@ cache on the source file of the outer kernel only.  So the cache lives in a
 folder named after a hash of all of taskenergy's sources: any edit to any
 module compiles afresh instead of running stale code.  An explicit
 ``NUMBA_CACHE_DIR`` is respected.
+
+``fastmath`` allows contraction into FMAs, reciprocal division, reassociation
+and signed-zero freedom, but not ``nnan``/``ninf``: the kernels mark
+unreachable samples with NaN and must keep seeing them.
 """
 
 import hashlib
@@ -31,4 +35,10 @@ def _cache_dir() -> Path:
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = str(_cache_dir())
 
-kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath={"contract", "arcp", "reassoc", "nsz"})
+kernel = njit(
+    cache=True,
+    error_model="numpy",
+    nogil=True,
+    inline="always",
+    fastmath={"contract", "arcp", "reassoc", "nsz"},
+)
