@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from _physics import closure_coefficients, elbow_points, elbow_side, platform_points
 
