@@ -111,22 +111,26 @@ def test_dwell_costs_the_holding_power(par4):
     assert float(e1.breakdown["friction"][0]) == 0.0 and float(e1.breakdown["copper"][0]) > 0
 
 
-def test_bad_cycle_files_name_the_field(tmp_path):
+ONE_MOVE = '[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.1\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ('name = "x"\n[[waypoints]]\nx = 0.0\n[[segments]]\nlaw = { T = 0.1 }\n', "waypoints"),
+        (ONE_MOVE.replace("x = 0.1", "x = 0.1\ndwell = -1") + "[[segments]]\nlaw = { T = 0.1 }\n", "dwell"),
+        (ONE_MOVE + "[[segments]]\nlaw = { T = -0.1 }\n", "T"),
+        (ONE_MOVE.replace("x = 0.1", "x = 0.0") + "[[segments]]\nlaw = { T = 0.1 }\n", "distinct"),
+        ("[[waypoints\n", "bad.toml"),
+    ],
+)
+def test_bad_cycle_files_name_the_field(tmp_path, text, field):
     bad = tmp_path / "bad.toml"
-    bad.write_text('name = "x"\n[[waypoints]]\nx = 0.0\n[[segments]]\nlaw = { T = 0.1 }\n')
-    with pytest.raises(InputError, match="waypoints"):
+    bad.write_text(text)
+    with pytest.raises(InputError, match=field):
         CycleTask.from_toml(bad)
-    bad.write_text('[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.1\ndwell = -1\n[[segments]]\nlaw = { T = 0.1 }\n')
-    with pytest.raises(InputError, match="dwell"):
-        CycleTask.from_toml(bad)
-    bad.write_text('[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.1\n[[segments]]\nlaw = { T = -0.1 }\n')
-    with pytest.raises(InputError, match="T"):
-        CycleTask.from_toml(bad)
-    bad.write_text('[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.0\n[[segments]]\nlaw = { T = 0.1 }\n')
-    with pytest.raises(InputError, match="distinct"):
-        CycleTask.from_toml(bad)
-    bad.write_text("[[waypoints\n")
-    with pytest.raises(InputError, match="bad.toml"):
-        CycleTask.from_toml(bad)
+
+
+def test_unknown_builtin_cycle():
     with pytest.raises(InputError, match="unknown built-in cycle"):
         CycleTask.builtin("nope")

@@ -15,6 +15,7 @@ from typing import Literal
 import numpy as np
 
 from ._jit import kernel
+from .pipeline import joint_endpoints
 from .robots.base import WORK_ROWS, RobotModel, task_inertia
 from .tasks import SegmentTask
 
@@ -127,7 +128,7 @@ def trajectory_energy_index(
         Q = np.zeros((robot.n_joints, s.size))
         _tei_operational(robot.kernel_params(), A, B, s, w, square, Q, tei, ok)
         return tei, ok
-    qA, qB = robot.inverse_kinematics(A), robot.inverse_kinematics(B)
+    qA, qB = joint_endpoints(robot, A, B)
     Q = qA[:, None, :] + s[None, :, None] * (qB - qA)[:, None, :]
     P = robot.forward_kinematics(Q)
     tangent = np.gradient(P[..., :2], axis=1)  # duplicated phase-boundary nodes are one-sided here

@@ -37,10 +37,6 @@ class Row:
         """ours - paper for a location key [m or rad]."""
         return self.ours[key] - self.paper[key]
 
-    def compared(self) -> list[str]:
-        """The keys both sides have."""
-        return [k for k in self.paper if k in self.ours]
-
 
 @dataclass
 class Reproduction:
