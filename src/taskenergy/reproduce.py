@@ -60,7 +60,10 @@ def _par4_claims(rows: list[Row]) -> list[tuple[str, bool]]:
     e_min = [r.ours["E_min"] for r in t5 if r.paper["z"] >= -1.13 - 1e-9]
     t4 = [r for r in rows if r.table == "4"]
     close = sum(abs(r.difference("theta_min")) <= 0.2 for r in t4)
+    mean = {k: float(np.mean([abs(r.rel_error(k)) for r in rows])) for k in ("E_min", "E_max")}
     return [
+        (f"Tables 4-6: mean |rel. error| of E_min {100 * mean['E_min']:.1f} % and of E_max "
+         f"{100 * mean['E_max']:.1f} %, both <= 20 %", max(mean.values()) <= 0.20),
         ("Table 5: E_min falls monotonically with depth, z = -0.73 .. -1.13 m",
          bool(np.all(np.diff(e_min) < 0))),
         (f"Table 4: theta_min within 0.2 rad of the paper in {close} of {len(t4)} maps (>= 4)",
@@ -96,17 +99,19 @@ def reproduce(
     points: int | None = None,
     n_samples: int | None = None,
     progress: Callable[[int], None] | None = None,
+    overrides: dict[str, Any] | None = None,
 ) -> Reproduction:
     """Compute every map of paper ``key`` and pair its extrema with the published tables.
 
     ``n_samples`` None uses each case's own number of time samples.
     ``variant="paper"`` uses the reading the paper file names (``paper.variant``);
     None uses the robot's default (physically consistent) model; any other
-    string names a variant of the robot's parameter file.
+    string names a variant of the robot's parameter file.  ``overrides``
+    (parameter or modelling-option name -> value) are applied on top of it.
     """
     paper = load_paper(key)
     name = paper.variant if variant == "paper" else variant
-    robot = get_robot(paper.robot, name)
+    robot = get_robot(paper.robot, name, overrides)
     rows: list[Row] = []
     maps: dict[str, xr.Dataset] = {}
     for case_name, case in paper.cases.items():

@@ -7,7 +7,7 @@ one compiled function; the three robot hooks (:func:`scara_operational`,
 (:meth:`Scara.mass_matrix`, :meth:`Scara.inverse_dynamics`, ...) call the
 same functions.
 
-Frame and conventions (docs/scara-notes-draft.md): base frame O with z up,
+Frame and conventions (docs/model-notes.md): base frame O with z up,
 joint 1 on the z axis.  theta_1 is measured from the x axis to link 1,
 theta_2 from link 1 to link 2, both counter-clockwise seen from above; the
 quill (joint 3) slides along -z, so q_3 is positive downwards (the -1 in the
