@@ -14,6 +14,7 @@ import pytest
 
 import taskenergy
 from taskenergy.errors import InputError
+from taskenergy.indexes import trajectory_energy_index
 from taskenergy.motion import MotionLaw, quintic_profile
 from taskenergy.pipeline import run_pipeline
 from taskenergy.sweep import simulate
@@ -414,6 +415,21 @@ def test_joint_limit_makes_joint_move_infeasible(scara):
     q0, q1 = np.array([[0.0, 1.0, 0.1]] * 3), np.array([[0.5, 2.5, 0.1], [0.5, 2.7, 0.1], [0.5, 2.5, 0.35]])
     jt, _ = scara.dynamics_joint(*_line(q0, q1, *quintic_profile(np.linspace(0, 0.8, n), 0.8)))
     np.testing.assert_array_equal(jt.feasible, [True, False, False])
+
+
+def test_near_singular_straight_move_is_infeasible(make):
+    """A radial move (d, theta) = (0.55, 0) reaches r = 0.69 m, where cos theta_2 = 0.943 and
+    |sin theta_2| = 0.332: feasible with the default tolerance 1e-3, infeasible (masked) with
+    singularity_tol = 0.4, the energy and the TEI alike; the joint-space move does not invert J."""
+    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=101)
+    one = dict(d=np.array([0.55]), phi=np.zeros(1), theta=np.zeros(1), z=np.full(1, Z_TASK))
+    for tol, feasible in ((1e-3, True), (0.4, False)):
+        robot = make(singularity_tol=tol)
+        assert run_pipeline(robot, task, **one).energy.feasible[0] == feasible
+        A, B = segment_endpoints(0.55, 0.0, 0.0, Z_TASK, 0.28)
+        assert trajectory_energy_index(robot, task, A.reshape(-1, 3), B.reshape(-1, 3))[1][0] == feasible
+    joint_task = task.model_copy(update={"space": "joint"})
+    assert run_pipeline(make(singularity_tol=0.4), joint_task, **one).energy.feasible[0]
 
 
 # --------------------------------------------------------------------------

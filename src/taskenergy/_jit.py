@@ -20,6 +20,7 @@ import hashlib
 import os
 from pathlib import Path
 
+import llvmlite.binding as llvm
 import numba
 from numba import njit
 
@@ -34,6 +35,14 @@ def _cache_dir() -> Path:
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = str(_cache_dir())
+
+# LLVM vectorises a loop only if it needs at most 8 runtime checks that its
+# arrays do not overlap (the default); a robot hook reads 9 path rows and
+# writes 18 joint rows, far more.  The checks run once per loop entry (one
+# trajectory), not per sample, so a higher limit costs nothing measurable and
+# lets the per-sample loops run 4 samples per instruction (AVX2).
+for _option in ("-runtime-memory-check-threshold=512", "-vectorize-memory-check-threshold=512"):
+    llvm.set_option("taskenergy", _option)
 
 kernel = njit(
     cache=True,

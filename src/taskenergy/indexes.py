@@ -15,8 +15,8 @@ from typing import Literal
 import numpy as np
 
 from ._jit import kernel
-from .pipeline import joint_endpoints
-from .robots.base import WORK_ROWS, RobotModel, task_inertia
+from .pipeline import joint_endpoints, joint_line
+from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, task_inertia
 from .tasks import SegmentTask
 
 #: "sqrt": LEI = 1/|P - E| = sqrt(u^T G u) [sqrt(kg)], the geometry of Eq. 6;
@@ -93,14 +93,46 @@ def _tei_operational(robot, A, B, s, w, square, Q, tei, ok):
 
 
 @kernel
-def _tei_joint(robot, P, Q, U, w, square, tei, ok):
-    """TEI of joint-space paths: positions P (n, 3, n_t), joints Q (n, n_j, n_t), directions U (n, 2, n_t)."""
-    n_p, n_t = P.shape[0], P.shape[2]
+def path_directions(p, ux, uy):
+    """Unit tangents (ux, uy) (n,) of a sampled planar path p (3, n) [m]: central differences.
+
+    One-sided at the two ends (t0, tf, where the speed is zero but the path
+    has a direction).  False when a tangent is zero or not finite.
+    """
+    n = p.shape[1]
+    good = 0
+    for k in range(n):
+        lo, hi = max(k - 1, 0), min(k + 1, n - 1)
+        dx, dy = p[0, hi] - p[0, lo], p[1, hi] - p[1, lo]
+        norm = np.sqrt(dx * dx + dy * dy)
+        ux[k], uy[k] = dx / norm, dy / norm
+        good += norm > 0.0
+    return good == n
+
+
+@kernel
+def _tei_joint(robot, qA, qB, s, sd, sdd, w, square, tei, ok):
+    """TEI of straight joint-space paths between qA and qB (n, n_joints).
+
+    The tool path comes from the robot's joint hook (its forward kinematics;
+    the torques it also computes are not used), its tangent from
+    :func:`path_directions`, G from the robot's :func:`task_inertia` hook.
+    """
+    n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    path = np.zeros((3, n_j, n_t))
+    b = np.zeros((6, n_j, n_t))
+    P = np.zeros((3, n_t))
     G = np.zeros((3, n_t))
+    ux, uy = np.zeros(n_t), np.zeros(n_t)
     for a in range(n_p):
-        ok[a] = task_inertia(robot, P[a], Q[a], True, work, G)
-        tei[a] = _tei_mean(G, U[a, 0], U[a, 1], w, square) if ok[a] else np.nan
+        ok[a] = (
+            joint_line(qA, qB, s, sd, sdd, a, path)
+            and joint_trajectory(robot, path[0], path[1], path[2], work, b, P, True)
+            and path_directions(P, ux, uy)
+            and task_inertia(robot, P, path[0], True, work, G)
+        )
+        tei[a] = _tei_mean(G, ux, uy, w, square) if ok[a] else np.nan
 
 
 def trajectory_energy_index(
@@ -119,24 +151,14 @@ def trajectory_energy_index(
 
     Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
     """
-    t, s, _, _, w = task.law.sample(task.n_samples)
+    t, s, sd, sdd, w = task.law.sample(task.n_samples)
     n = A.shape[0]
     tei = np.empty(n)
     ok = np.zeros(n, dtype=np.bool_)
     square = lei == "square"
+    k = robot.kernel_params()
     if task.space == "operational":
-        Q = np.zeros((robot.n_joints, s.size))
-        _tei_operational(robot.kernel_params(), A, B, s, w, square, Q, tei, ok)
-        return tei, ok
-    qA, qB = joint_endpoints(robot, A, B)
-    Q = qA[:, None, :] + s[None, :, None] * (qB - qA)[:, None, :]
-    P = robot.forward_kinematics(Q)
-    tangent = np.gradient(P[..., :2], axis=1)  # duplicated phase-boundary nodes are one-sided here
-    U = tangent / np.linalg.norm(tangent, axis=-1, keepdims=True)
-    bad = ~(np.all(np.isfinite(Q), axis=(1, 2)) & np.all(np.isfinite(U), axis=(1, 2)))
-    Q[bad], P[bad], U[bad] = 0.0, 0.0, 1.0
-    to_kernel = lambda a: np.ascontiguousarray(a.transpose(0, 2, 1))  # noqa: E731
-    _tei_joint(robot.kernel_params(), to_kernel(P), to_kernel(Q), to_kernel(U), w, square, tei, ok)
-    ok &= ~bad
-    tei[~ok] = np.nan
+        _tei_operational(k, A, B, s, w, square, np.zeros((robot.n_joints, s.size)), tei, ok)
+    else:
+        _tei_joint(k, *joint_endpoints(robot, A, B), s, sd, sdd, w, square, tei, ok)
     return tei, ok

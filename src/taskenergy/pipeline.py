@@ -38,33 +38,33 @@ def _mark_infeasible(res, hist, pos, a):
 
 
 @kernel
-def _trajectory_energy(b, w, dr, res, hist, a):
+def _trajectory_energy(b, w, dr, res, bus, a):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
 
     b : (6, n_joints, n) joint histories from the robot hook; w : (n,)
     trapezoidal weights; dr : drive constants (K_r, eta_r, gear_printed, K_t,
     K_e, R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus,
-    parts, peak_tau, peak_i) result rows to fill; hist : per-sample histories
-    (or empty).
+    parts, peak_tau, peak_i) result rows to fill; bus : (n,) scratch for the
+    summed power of all drives.  Joint by joint along the samples, with the
+    sums in registers, so that the loop has one store stream.
     """
     K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen = dr
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i = res
-    store = hist.shape[0] > 0
     n_j, n_t = b.shape[1], b.shape[2]
-    bus_c = bus_r = cu = fr = gr = kin = gear = drv = emf = 0.0
-    for k in range(n_t):
-        wk = w[k]
-        bus = 0.0
-        for j in range(n_j):
-            qd_j, tau_j, tau_g, tau_f = b[1, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
-            P, i, copper, shaft, vi = sample_power(
-                qd_j, tau_j, K_r[j], eta_r[j], gear_printed[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
-            )
+    cu = fr = gr = kin = gear = drv = emf = 0.0
+    bus[:n_t] = 0.0
+    for j in range(n_j):
+        ec = er = ee = tau_max = i_max = 0.0
+        # constants in locals: loop-invariant for the compiler (no aliasing with bus)
+        Kr, er_j, gp, Kt, Ke, Rj, ed, rg = K_r[j], eta_r[j], gear_printed[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
+        for k in range(n_t):
+            wk, qd_j, tau_j, tau_g, tau_f = w[k], b[1, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
+            P, i, copper, shaft, vi = sample_power(qd_j, tau_j, Kr, er_j, gp, Kt, Ke, Rj, ed, rg)
             P_c, P_r = split_power(P)
-            E_c[a, j] += wk * P_c
-            E_r[a, j] += wk * P_r
-            E_e[a, j] += wk * P
-            bus += P
+            ec += wk * P_c
+            er += wk * P_r
+            ee += wk * P
+            bus[k] += P
             cu += wk * copper
             fr += wk * tau_f * qd_j
             gr += wk * tau_g * qd_j
@@ -72,21 +72,37 @@ def _trajectory_energy(b, w, dr, res, hist, a):
             gear += wk * (shaft - tau_j * qd_j)
             drv += wk * (P - vi)
             emf += wk * (vi - copper - shaft)
-            peak_tau[a, j] = max(peak_tau[a, j], abs(tau_j))
-            peak_i[a, j] = max(peak_i[a, j], abs(i))
-            if store:
-                hist[a, k, 0, j] = b[0, j, k]
-                hist[a, k, 1, j] = qd_j
-                hist[a, k, 2, j] = b[2, j, k]
-                hist[a, k, 3, j] = tau_j
-                hist[a, k, 4, j] = i
-                hist[a, k, 5, j] = P
-        bus_c += wk * max(bus, 0.0)
-        bus_r += wk * max(-bus, 0.0)
+            tau_max = max(tau_max, abs(tau_j))
+            i_max = max(i_max, abs(i))
+        # element-wise: numba drops tuple-target stores into arrays unpacked from a tuple
+        E_c[a, j] = ec
+        E_r[a, j] = er
+        E_e[a, j] = ee
+        peak_tau[a, j] = tau_max
+        peak_i[a, j] = i_max
+    bus_c = bus_r = 0.0
+    for k in range(n_t):
+        bus_c += w[k] * max(bus[k], 0.0)
+        bus_r += w[k] * max(-bus[k], 0.0)
     E_bus[a, 0] = bus_c
     E_bus[a, 1] = bus_r
     for m, value in enumerate((cu, fr, gr, kin, gear, drv, emf)):
         parts[a, m] = value
+
+
+@kernel
+def _store_history(b, dr, hist, a):
+    """Per-sample histories of placement ``a``: q, qd, qdd, tau from the hook; current and power."""
+    K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen = dr
+    for j in range(b.shape[1]):
+        for k in range(b.shape[2]):
+            P, i, _, _, _ = sample_power(
+                b[1, j, k], b[3, j, k], K_r[j], eta_r[j], gear_printed[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
+            )
+            for m in range(4):
+                hist[a, k, m, j] = b[m, j, k]
+            hist[a, k, 4, j] = i
+            hist[a, k, 5, j] = P
 
 
 @kernel
@@ -96,6 +112,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
+    bus = np.zeros(n_t)
     for a in range(n_p):
         for c in range(3):
             dc = B[a, c] - A[a, c]
@@ -107,9 +124,28 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
+        _trajectory_energy(b, w, dr, res, bus, a)
         if store:
             pos[a] = path[0]
-        _trajectory_energy(b, w, dr, res, hist, a)
+            _store_history(b, dr, hist, a)
+
+
+@kernel
+def joint_line(qA, qB, s, sd, sdd, a, path):
+    """Straight joint-space path of placement ``a`` from qA[a] to qB[a] (n, n_joints) along the law s(t).
+
+    Writes path (3, n_joints, n_t): q, qd, qdd.  False when an end point is
+    unreachable (NaN).
+    """
+    good = True
+    for j in range(qA.shape[1]):
+        dq = qB[a, j] - qA[a, j]
+        good = good and np.isfinite(dq)
+        for k in range(s.shape[0]):
+            path[0, j, k] = qA[a, j] + s[k] * dq
+            path[1, j, k] = sd[k] * dq
+            path[2, j, k] = sdd[k] * dq
+    return good
 
 
 @kernel
@@ -119,23 +155,18 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, n_j, n_t))  # q, qd, qdd
     b = np.zeros((6, n_j, n_t))
+    bus = np.zeros(n_t)
     p = np.zeros((3, n_t))
     for a in range(n_p):
-        good = True
-        for j in range(n_j):
-            dq = qB[a, j] - qA[a, j]
-            good = good and np.isfinite(dq)
-            for k in range(n_t):
-                path[0, j, k] = qA[a, j] + s[k] * dq
-                path[1, j, k] = sd[k] * dq
-                path[2, j, k] = sdd[k] * dq
+        good = joint_line(qA, qB, s, sd, sdd, a, path)
         ok[a] = good and joint_trajectory(robot, path[0], path[1], path[2], work, b, p, store)
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
+        _trajectory_energy(b, w, dr, res, bus, a)
         if store:
             pos[a] = p
-        _trajectory_energy(b, w, dr, res, hist, a)
+            _store_history(b, dr, hist, a)
 
 
 @dataclass

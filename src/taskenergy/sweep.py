@@ -25,8 +25,9 @@ from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 #: Order of the map dimensions when several placement variables vary.
 DIM_ORDER = ("phi", "z", "d", "theta")
 
-#: Placements per chunk: ~10 MB of per-sample buffers at 150 samples.
-DEFAULT_CHUNK = 256
+#: Placements per chunk: the per-placement buffers are ~0.5 kB each, and the
+#: per-sample buffers of a trajectory are reused across the chunk.
+DEFAULT_CHUNK = 4096
 
 ENERGY_DOC = {
     "energy": "energy drawn by the drives under the robot's regeneration mode",

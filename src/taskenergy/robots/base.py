@@ -196,7 +196,8 @@ def joint_trajectory(robot, q, qd, qdd, work, out, pos, full):
     work : float array (WORK_ROWS, n_samples), scratch.
     out : float array (6, n_joints, n_samples), written as in
         :func:`operational_trajectory` (rows 0-2 are copies of q, qd, qdd).
-    pos : float array (3, n_samples), written: the end-effector position [m].
+    pos : float array (3, n_samples), written: the end-effector position [m]
+        (the robot may skip it when ``full`` is False).
     full : bool, as in :func:`operational_trajectory`.
 
     Returns
@@ -219,7 +220,7 @@ def task_inertia(robot, p, q, have_q, work, G):
     robot : the robot's kernel NamedTuple.
     p : float array (3, n_samples) [m], end-effector positions.
     q : float array (n_joints, n_samples); the joint positions if ``have_q``,
-        otherwise scratch the robot fills by inverse kinematics.
+        otherwise scratch the robot may use (e.g. for inverse kinematics).
     work : float array (WORK_ROWS, n_samples), scratch.
     G : float array (3, n_samples), written: G_xx, G_xy, G_yy [kg].
 

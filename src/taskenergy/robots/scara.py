@@ -179,6 +179,12 @@ class ScaraParameters(Parameters):
 
 
 @kernel
+def elbow_cosine(x, y, a1, a2):
+    """cos theta_2 = (x^2 + y^2 - a1^2 - a2^2) / (2 a1 a2) of a tool position (law of cosines, Fig. 4)."""
+    return (x * x + y * y - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)
+
+
+@kernel
 def inverse_kinematics_point(x, y, z, a1, a2, z0, elbow):
     """Closed-form inverse kinematics of the RRP arm (SCARA paper, Fig. 4; the paper does not print it).
 
@@ -191,7 +197,7 @@ def inverse_kinematics_point(x, y, z, a1, a2, z0, elbow):
     NaN where |c2| > 1 (out of reach).
     """
     r2 = x * x + y * y
-    c2 = (r2 - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)
+    c2 = elbow_cosine(x, y, a1, a2)
     s2 = elbow * np.sqrt(1.0 - c2 * c2)
     k1, k2 = a1 + a2 * c2, a2 * s2
     return (k1 * x + k2 * y) / r2, (k1 * y - k2 * x) / r2, c2, s2, z0 - z
@@ -366,6 +372,30 @@ def in_workspace(c2, q3, c2_min, q3_max):
 
 
 @kernel
+def path_in_workspace(k, p):
+    """Every sample of the path p (3, n) [m] inside the annulus and the stroke, and |sin theta_2| >= tol.
+
+    The feasibility test of :func:`scara_operational`, done first and from
+    the positions alone, so that an infeasible task costs no dynamics.
+    """
+    s2_min_sq = k.tol * k.tol
+    good = 0
+    for t in range(p.shape[1]):
+        c2 = elbow_cosine(p[0, t], p[1, t], k.a1, k.a2)
+        good += in_workspace(c2, k.z0 - p[2, t], k.c2_min, k.q3_max) & (1.0 - c2 * c2 >= s2_min_sq)
+    return good == p.shape[1]
+
+
+@kernel
+def path_within_joint_limits(k, q):
+    """Every sample of the joint path q (3, n) within |theta_2| <= q2_max and the stroke."""
+    good = 0
+    for t in range(q.shape[1]):
+        good += within_joint_limits(q[1, t], q[2, t], k.q2_max, k.q3_max)
+    return good == q.shape[1]
+
+
+@kernel
 def within_joint_limits(q2, q3, q2_max, q3_max):
     """|theta_2| <= q2_max and 0 <= q3 <= q3_max (joint-space feasibility); False for NaN."""
     return (np.abs(q2) <= q2_max) & (q3 >= 0.0) & (q3 <= q3_max)
@@ -438,75 +468,90 @@ def scara_operational(k, p, pd, pdd, work, out, full):
 
     p, pd, pdd : (3, n) [m, m/s, m/s^2]; writes ``out`` (6, 3, n) (rows q, qd,
     qdd, tau, tau_gravity, tau_friction); with ``full`` False the joint
-    angles theta_1, theta_2 are not computed (0).  Returns False when any
-    sample is outside the annulus r_in <= r <= r_out or the stroke, or
-    |sin theta_2| < tol (the loop has no branches; the count decides).
+    angles theta_1, theta_2 are not computed (0).  Returns False, before
+    any dynamics, when any sample is outside the annulus r_in <= r <= r_out
+    or the stroke, or |sin theta_2| < tol (:func:`path_in_workspace`).
     """
-    n = p.shape[1]
-    good = 0
-    for t in range(n):
+    if not path_in_workspace(k, p):
+        return False
+    for t in range(p.shape[1]):
         c1, s1, c2, s2, q3 = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
         j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
         qd1, qd2, qd3 = joint_velocity(j11, j12, j21, j22, pd[0, t], pd[1, t], pd[2, t])
         jdx, jdy = jacobian_dot_qd(c1, s1, c2, s2, k.a1, k.a2, qd1, qd2)
         qdd1, qdd2, qdd3 = joint_acceleration(j11, j12, j21, j22, pdd[0, t], pdd[1, t], pdd[2, t], jdx, jdy)
         tau, tg, tf = joint_torques(k, c2, s2, qd1, qd2, qd3, qdd1, qdd2, qdd3)
-        good += in_workspace(c2, q3, k.c2_min, k.q3_max) & (np.abs(s2) >= k.tol)
-        if full:
-            out[0, 0, t], out[0, 1, t] = np.arctan2(s1, c1), np.arctan2(s2, c2)
-        else:
-            out[0, 0, t], out[0, 1, t] = 0.0, 0.0
-        out[0, 2, t] = q3
+        out[0, 0, t], out[0, 1, t], out[0, 2, t] = 0.0, 0.0, q3
         out[1, 0, t], out[1, 1, t], out[1, 2, t] = qd1, qd2, qd3
         out[2, 0, t], out[2, 1, t], out[2, 2, t] = qdd1, qdd2, qdd3
         for j in range(3):
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
-    return good == n
+    if full:  # a loop of its own: arctan2 is a library call that would keep the loop above scalar
+        for t in range(p.shape[1]):
+            c1, s1, c2, s2, _ = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+            out[0, 0, t], out[0, 1, t] = np.arctan2(s1, c1), np.arctan2(s2, c2)
+    return True
 
 
 @kernel
 def scara_joint(k, q, qd, qdd, work, out, pos, full):
     """Inverse dynamics (Eqs. 14-17) along one joint trajectory and the tool path (Fig. 4).
 
-    q, qd, qdd : (3, n); writes ``out`` (6, 3, n) and ``pos`` (3, n) [m].
-    Returns False when any sample breaks |theta_2| <= q2_max or the stroke.
+    q, qd, qdd : (3, n); writes ``out`` (6, 3, n), and ``pos`` (3, n) [m]
+    only when ``full``.  Returns False, before any dynamics, when any sample
+    breaks |theta_2| <= q2_max or the stroke (:func:`path_within_joint_limits`).
+    The library calls cos, sin run in loops of their own, so that the
+    dynamics loop stays free of calls (and vectorisable).
     """
+    if not path_within_joint_limits(k, q):
+        return False
     n = q.shape[1]
-    good = 0
     for t in range(n):
-        c1, s1, c2, s2 = np.cos(q[0, t]), np.sin(q[0, t]), np.cos(q[1, t]), np.sin(q[1, t])
-        pos[0, t], pos[1, t], pos[2, t] = forward_kinematics_point(c1, s1, c2, s2, q[2, t], k.a1, k.a2, k.z0)
+        work[0, t], work[1, t] = np.cos(q[1, t]), np.sin(q[1, t])
+    for t in range(n):
+        c2, s2 = work[0, t], work[1, t]
         tau, tg, tf = joint_torques(k, c2, s2, qd[0, t], qd[1, t], qd[2, t], qdd[0, t], qdd[1, t], qdd[2, t])
-        good += within_joint_limits(q[1, t], q[2, t], k.q2_max, k.q3_max)
         for j in range(3):
             out[0, j, t], out[1, j, t], out[2, j, t] = q[j, t], qd[j, t], qdd[j, t]
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
-    return good == n
+    if full:
+        for t in range(n):
+            c1, s1 = np.cos(q[0, t]), np.sin(q[0, t])
+            x, y, z = forward_kinematics_point(c1, s1, work[0, t], work[1, t], q[2, t], k.a1, k.a2, k.z0)
+            pos[0, t], pos[1, t], pos[2, t] = x, y, z
+    return True
 
 
 @kernel
 def scara_task_inertia(k, p, q, have_q, work, G):
     """G = J^-T M J^-1 (Eq. 3) along one path from the joint-1-2 blocks of Eqs. 12 and 14.
 
-    p : (3, n) [m]; q : (3, n) joint positions if ``have_q``, else written by
-    the inverse kinematics; G : (3, n) written (G_xx, G_xy, G_yy) [kg].
-    Returns False when any sample is unreachable (or beyond the joint limits
-    if ``have_q``) or |sin theta_2| < tol.
+    p : (3, n) [m]; q : (3, n) joint positions if ``have_q``, else unused;
+    G : (3, n) written (G_xx, G_xy, G_yy) [kg].  Returns False, before any
+    G, when any sample is unreachable (or beyond the joint limits if
+    ``have_q``), or when any |sin theta_2| < tol.  cos, sin of theta_1,
+    theta_2 go to ``work`` rows 0-3 first, so that the G loop is call-free.
     """
     n = p.shape[1]
+    if have_q:
+        if not path_within_joint_limits(k, q):
+            return False
+        for t in range(n):
+            work[0, t], work[1, t] = np.cos(q[0, t]), np.sin(q[0, t])
+            work[2, t], work[3, t] = np.cos(q[1, t]), np.sin(q[1, t])
+    else:
+        if not path_in_workspace(k, p):
+            return False
+        for t in range(n):
+            c1, s1, c2, s2, _ = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+            work[0, t], work[1, t], work[2, t], work[3, t] = c1, s1, c2, s2
     good = 0
     for t in range(n):
-        if have_q:
-            c1, s1, c2, s2 = np.cos(q[0, t]), np.sin(q[0, t]), np.cos(q[1, t]), np.sin(q[1, t])
-            ok = within_joint_limits(q[1, t], q[2, t], k.q2_max, k.q3_max)
-        else:
-            c1, s1, c2, s2, q3 = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
-            q[0, t], q[1, t], q[2, t] = np.arctan2(s1, c1), np.arctan2(s2, c2), q3
-            ok = in_workspace(c2, q3, k.c2_min, k.q3_max)
+        c1, s1, c2, s2 = work[0, t], work[1, t], work[2, t], work[3, t]
         j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
         M11, M12, M22, _ = mass_matrix(c2, k.A11, k.A12, k.A22, k.A33, k.B)
         G[0, t], G[1, t], G[2, t] = operational_inertia(j11, j12, j21, j22, M11, M12, M22)
-        good += ok & (np.abs(s2) >= k.tol)
+        good += np.abs(s2) >= k.tol
     return good == n
 
 
