@@ -206,6 +206,19 @@ def test_energy_independent_of_grid_alignment(par4, law):
     assert on.E_c == pytest.approx(off.E_c, rel=2e-3)
 
 
+@pytest.mark.parametrize("n_samples", [150, 151, 153])
+def test_peaks_are_the_largest_torque_and_current(par4, n_samples):
+    """The map's peak torque and current per motor equal max |tau|, max |i| of the
+    per-sample histories, for any number of samples (the peak is taken four at a time)."""
+    task = SegmentTask(n_samples=n_samples)
+    pl = {k: np.array([v[k] for v in PLACEMENTS]) for k in PLACEMENTS[0]}
+    res = run_pipeline(par4, task, **pl, history=True)
+    np.testing.assert_array_equal(res.energy.peak_torque, np.abs(res.history["tau"]).max(axis=1))
+    # the history recomputes the current in scalar code: equal up to FMA contraction
+    np.testing.assert_allclose(res.energy.peak_current, np.abs(res.history["current"]).max(axis=1), rtol=1e-12)
+    assert np.all(res.energy.peak_torque > 0)
+
+
 # --------------------------------------------------------------------------
 # Masking of unreachable placements
 # --------------------------------------------------------------------------

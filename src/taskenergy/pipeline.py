@@ -38,24 +38,45 @@ def _mark_infeasible(res, hist, pos, a):
 
 
 @kernel
-def _trajectory_energy(b, w, dr, res, bus, a):
+def peak(x):
+    """max(x) of a non-negative row (n,), 0 if empty.
+
+    Four independent running maxima: LLVM does not vectorise a float max
+    reduction, and one running maximum is a chain of dependent compares.
+    """
+    m0 = m1 = m2 = m3 = 0.0
+    n = x.shape[0]
+    k = 0
+    while k + 4 <= n:
+        m0, m1, m2, m3 = max(m0, x[k]), max(m1, x[k + 1]), max(m2, x[k + 2]), max(m3, x[k + 3])
+        k += 4
+    while k < n:
+        m0 = max(m0, x[k])
+        k += 1
+    return max(max(m0, m1), max(m2, m3))
+
+
+@kernel
+def _trajectory_energy(b, w, dr, res, scratch, a):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
 
     b : (6, n_joints, n) joint histories from the robot hook; w : (n,)
     trapezoidal weights; dr : drive constants (K_r, eta_r, gear_printed, K_t,
     K_e, R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus,
-    parts, peak_tau, peak_i) result rows to fill; bus : (n,) scratch for the
-    summed power of all drives.  Joint by joint along the samples, with the
-    sums in registers, so that the loop has one store stream.
+    parts, peak_tau, peak_i) result rows to fill; scratch : (3, n) for the
+    summed power of all drives, |tau| and |i|.  Joint by joint along the
+    samples, the sums in registers and the peaks taken afterwards, so that
+    the loop over samples vectorises.
     """
     K_r, eta_r, gear_printed, K_t, K_e, R, eta_d, regen = dr
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i = res
     n_j, n_t = b.shape[1], b.shape[2]
+    bus, abs_tau, abs_i = scratch[0, :n_t], scratch[1, :n_t], scratch[2, :n_t]
     cu = fr = gr = kin = gear = drv = emf = 0.0
-    bus[:n_t] = 0.0
+    bus[:] = 0.0
     for j in range(n_j):
-        ec = er = ee = tau_max = i_max = 0.0
-        # constants in locals: loop-invariant for the compiler (no aliasing with bus)
+        ec = er = ee = 0.0
+        # constants in locals: loop-invariant for the compiler (no aliasing with scratch)
         Kr, er_j, gp, Kt, Ke, Rj, ed, rg = K_r[j], eta_r[j], gear_printed[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j]
         for k in range(n_t):
             wk, qd_j, tau_j, tau_g, tau_f = w[k], b[1, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
@@ -72,14 +93,14 @@ def _trajectory_energy(b, w, dr, res, bus, a):
             gear += wk * (shaft - tau_j * qd_j)
             drv += wk * (P - vi)
             emf += wk * (vi - copper - shaft)
-            tau_max = max(tau_max, abs(tau_j))
-            i_max = max(i_max, abs(i))
+            abs_tau[k] = abs(tau_j)
+            abs_i[k] = abs(i)
         # element-wise: numba drops tuple-target stores into arrays unpacked from a tuple
         E_c[a, j] = ec
         E_r[a, j] = er
         E_e[a, j] = ee
-        peak_tau[a, j] = tau_max
-        peak_i[a, j] = i_max
+        peak_tau[a, j] = peak(abs_tau)
+        peak_i[a, j] = peak(abs_i)
     bus_c = bus_r = 0.0
     for k in range(n_t):
         bus_c += w[k] * max(bus[k], 0.0)
@@ -112,7 +133,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
-    bus = np.zeros(n_t)
+    scratch = np.zeros((3, n_t))
     for a in range(n_p):
         for c in range(3):
             dc = B[a, c] - A[a, c]
@@ -124,7 +145,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, dr, res, bus, a)
+        _trajectory_energy(b, w, dr, res, scratch, a)
         if store:
             pos[a] = path[0]
             _store_history(b, dr, hist, a)
@@ -155,7 +176,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, n_j, n_t))  # q, qd, qdd
     b = np.zeros((6, n_j, n_t))
-    bus = np.zeros(n_t)
+    scratch = np.zeros((3, n_t))
     p = np.zeros((3, n_t))
     for a in range(n_p):
         good = joint_line(qA, qB, s, sd, sdd, a, path)
@@ -163,7 +184,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, dr, res, bus, a)
+        _trajectory_energy(b, w, dr, res, scratch, a)
         if store:
             pos[a] = p
             _store_history(b, dr, hist, a)

@@ -480,8 +480,10 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
 
     p, pd, pdd : (3, n) [m, m/s, m/s^2]; writes ``out`` (6, 4, n) (rows q, qd,
     qdd, tau, tau_gravity, tau_friction) and returns False where any sample is
-    out of reach or singular.  The loops over samples hold no branches, so the
-    compiler vectorises them; the feasibility checks run afterwards.
+    out of reach or singular.  The loops over samples hold no branches or
+    library calls, so the compiler vectorises them; the feasibility checks
+    run afterwards, and the joint angles (arctan2 of cos q, sin q, kept in
+    ``work``) only when ``full``.
     """
     n = p.shape[1]
     c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
@@ -491,7 +493,7 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
             xd, yd, zd = pd[0, t], pd[1, t], pd[2, t]
             M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
             I, L, K = ik_coefficients(M, N, dz, sx, sy, k.r_u, k.r_l)
-            qi, cq, sq = joint_angle(I, L, K, k.printed_arcsin, full)
+            qi, cq, sq = joint_angle(I, L, K, k.printed_arcsin, False)
             jqi, rlx, rly, rlz, j3 = leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4)
             qdi = joint_velocity(jqi, rlx, rly, rlz, j3, xd, yd, zd, vtd)
             qddi = joint_acceleration(
@@ -499,8 +501,13 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
                 xd, yd, zd, vtd, pdd[0, t], pdd[1, t], pdd[2, t], vtdd,
             )  # fmt: skip
             _leg_stage(k, i, t, qi, cq, qdi, qddi, jqi, rlx, rly, rlz, j3, work, out)
+            work[_CQ + i, t], work[_SQ + i, t] = cq, sq
     if not _actuation_regular(k, work, n):
         return False
+    if full:  # a loop of its own: arctan2 is a library call that would keep the loop above scalar
+        for i in range(4):
+            for t in range(n):
+                out[0, i, t] = np.arctan2(work[_SQ + i, t], work[_CQ + i, t])
     for t in range(n):
         inv, cond = _jx_inverse_transposed(work, t)
         work[_COND, t] = cond
