@@ -466,6 +466,21 @@ def test_electric_power_is_eq23(make, variant):
     assert tr.regeneration == "per_axis" and abs(tr.energy - tr.E_e) < 1e-12 * abs(tr.E_e)
 
 
+@pytest.mark.parametrize("variant", [None, "paper"])
+def test_holding_energy_is_the_quill_against_gravity(make, variant):
+    """At rest only the quill's weight loads a drive: i_3 = m_quill g / (K_r3 eta_r3 k_t3), so
+    E_hold = 3/2 R_3 i_3^2 / eta_d3 * T (m_quill = 1 kg by default, 3.5 kg with motor 3 on the
+    quill).  In a planar move joint 3 does not move, so motor 3's energy is exactly E_hold."""
+    robot = make(variant)
+    P = robot.params
+    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=60)
+    tr = simulate(robot, task, d=0.5, phi=0.0, theta=1.0, z=Z_TASK)
+    i3 = P.m_quill * P.g / (P.K_r[2] * P.eta_r[2] * P.k_t[2])
+    assert tr.E_hold == pytest.approx(1.5 * P.R[2] * i3**2 / P.eta_d[2] * 0.8, rel=1e-12)
+    assert tr.E_c_motor[2] == pytest.approx(tr.E_hold, rel=1e-12)
+    assert P.m_quill == (3.5 if variant == "paper" else 1.0)
+
+
 def test_power_consistent_drive_has_no_emf_mismatch(scara, make):
     task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=100)
     for robot, zero in ((scara, True), (make("printed-emf"), False)):

@@ -163,9 +163,11 @@ def show(
 def trajectory(
     robot: RobotArg,
     d: Annotated[float, typer.Option(help="distance of the task midpoint from the axis [m]")],
-    phi: Annotated[float, typer.Option(help="angle of the midpoint from the x axis [rad]")],
     theta: Annotated[float, typer.Option(help="orientation of the task from the segment d [rad]")],
-    z: Annotated[float, typer.Option(help="height of the task [m]")],
+    phi: Annotated[
+        Optional[float], typer.Option(help="angle of the midpoint from the x axis [rad] (default: the robot paper's, if fixed)")
+    ] = None,
+    z: Annotated[Optional[float], typer.Option(help="height of the task [m] (default: the robot paper's, if fixed)")] = None,
     length: Annotated[Optional[float], typer.Option(help="path length L [m] (default: the robot paper's)")] = None,
     time: Annotated[Optional[float], typer.Option(help="execution time T [s] (default: the robot paper's)")] = None,
     accel: Annotated[float, typer.Option(help="acceleration time t1 / T (trapezoidal law)")] = 1 / 3,
@@ -184,6 +186,7 @@ def trajectory(
     try:
         r = _robot(robot, variant, set_)
         base = _default_case(robot)
+        phi, z = (_paper_value(base, name, value) for name, value in (("phi", phi), ("z", z)))
         motion = MotionLaw.build(
             kind=law or base.law, T=time or base.T, accel_fraction=accel, decel_fraction=decel
         )
@@ -202,6 +205,7 @@ def trajectory(
         table.add_row(key, f"{getattr(res, key):.4f}", doc)
     for j, e in enumerate(res.E_c_motor):
         table.add_row(f"E_c motor {j + 1}", f"{e:.4f}", "consumed by this motor")
+    table.add_row("E_hold", f"{res.E_hold:.4f}", "drawn holding the start point at rest for T (gravity load)")
     for key, value in res.breakdown.items():
         table.add_row(f"  {key}", f"{value:.4f}", BREAKDOWN_DOC[key])
     console.print(table)
@@ -213,7 +217,7 @@ def trajectory(
             "t": res.t, "p": res.p, "q": res.q, "qd": res.qd, "qdd": res.qdd, "tau": res.tau,
             "current": res.current, "power": res.power,
             "E_c": res.E_c, "E_e": res.E_e, "E_r": res.E_r, "energy": res.energy,
-            "E_c_motor": res.E_c_motor, "breakdown": res.breakdown,
+            "E_c_motor": res.E_c_motor, "E_hold": res.E_hold, "breakdown": res.breakdown,
         })  # fmt: skip
     if csv_file:
         csv_file.parent.mkdir(parents=True, exist_ok=True)
@@ -241,6 +245,16 @@ def _default_case(robot: str) -> Any:
     if not cases:
         raise InputError(f"robot {robot!r} has no paper case to take task defaults from")
     return next(iter(cases.values()))
+
+
+def _paper_value(case: Any, name: str, value: float | None) -> float:
+    """``value``, or the case's fixed value of placement variable ``name``."""
+    if value is not None:
+        return value
+    fixed = case.values.get(name)
+    if not isinstance(fixed, float):
+        raise InputError(f"--{name} is required: the paper's case {case.name!r} sweeps {name} over {fixed}")
+    return fixed
 
 
 def _print_extrema(title: str, rows: list[dict[str, Any]]) -> None:

@@ -24,7 +24,7 @@ from pydantic import Field, model_validator
 from .energy import EnergyArrays
 from .errors import InputError, ValidatedModel
 from .motion import MotionLaw
-from .pipeline import run_pipeline, run_segment
+from .pipeline import hold_energy, run_pipeline, run_segment
 from .robots.base import RobotModel
 from .tasks import SegmentTask
 
@@ -143,8 +143,7 @@ def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z) -> Cycle
     moves, dwells, parts = [], [], []
     for k, wp in enumerate(cycle.waypoints):
         if wp.dwell > 0:
-            hold = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=wp.dwell), n_samples=3)
-            e = run_segment(robot, hold, P[:, k], P[:, k]).energy
+            e = hold_energy(robot, P[:, k], wp.dwell)
             dwells.append(e)
             parts.append(e)
         else:

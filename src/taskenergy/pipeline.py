@@ -19,6 +19,7 @@ import numpy as np
 
 from ._jit import kernel
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
+from .motion import MotionLaw
 from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, operational_trajectory
 from .tasks import SegmentTask
 
@@ -257,3 +258,15 @@ def run_segment(
     if history:
         hists["p"] = pos.transpose(0, 2, 1)
     return PipelineResult(energy, hists, A, B)
+
+
+def hold_energy(robot: RobotModel, P: np.ndarray, T: float) -> EnergyArrays:
+    """Energies of holding the end effector at rest at P (n, 3) [m] for T [s].
+
+    The drives' currents at rest carry only the static load (gravity on the
+    vertical axis, for the SCARA the quill), so this is the holding power
+    times T; a dwell of a cycle is exactly this.
+    """
+    rest = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=T), n_samples=3)  # any law: at rest
+    return run_segment(robot, rest, P, P).energy
+

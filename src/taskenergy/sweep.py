@@ -19,7 +19,7 @@ from .errors import InputError
 from .robots.base import RobotModel
 from .indexes import LeiForm, trajectory_energy_index
 from .cycles import CycleTask, task_energy
-from .pipeline import run_pipeline
+from .pipeline import hold_energy, run_pipeline
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 
 #: Order of the map dimensions when several placement variables vary.
@@ -246,7 +246,10 @@ class TrajectoryResult:
     t : (n,) [s]; p, pd, pdd : (n, 3) [m, m/s, m/s^2]; q, qd, qdd, tau,
     current, power : (n, n_joints) [rad, rad/s, rad/s^2, N m, A, W] with power
     the electric power P_e of each motor; E_c, E_e, E_r, energy : [J] totals;
-    E_c_motor : (n_joints,) [J]; breakdown : {term: J}; feasible : bool.
+    E_c_motor : (n_joints,) [J]; breakdown : {term: J}; feasible : bool;
+    E_hold : [J] the energy drawn holding the start point at rest for the
+    same time T (for a planar SCARA task: the quill held against gravity,
+    all of motor 3's energy; a reference, not a term of the breakdown).
     """
 
     t: np.ndarray
@@ -267,6 +270,7 @@ class TrajectoryResult:
     breakdown: dict[str, float]
     regeneration: str
     feasible: bool
+    E_hold: float
 
 
 def simulate(
@@ -295,4 +299,5 @@ def simulate(
         energy=float(e.drawn(mode)[0]), E_c_motor=e.E_c[0],
         breakdown={k: float(v[0]) for k, v in e.breakdown_of(mode).items()},
         regeneration=mode, feasible=bool(e.feasible[0]),
+        E_hold=float(hold_energy(robot, res.A, task.law.T).drawn(mode)[0]),
     )  # fmt: skip
