@@ -151,7 +151,7 @@ def trajectory_energy_index(
 
     Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
     """
-    t, s, sd, sdd, w = task.law.sample(task.n_samples)
+    _, s, sd, sdd, w = task.law.sample(task.n_samples)
     n = A.shape[0]
     tei = np.empty(n)
     ok = np.zeros(n, dtype=np.bool_)
