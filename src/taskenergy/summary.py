@@ -49,12 +49,15 @@ def tei_summary(ds: xr.Dataset) -> dict[str, Any]:
 
     Returns E_min [J] and its (theta_min, d_min); TEI_min and its (theta_tei,
     d_tei); E_at_tei, the energy of the task at the TEI minimum, with its
-    excess over E_min in %; and the Pearson correlation of the energy and TEI
-    maps over the feasible cells.  ``ds`` needs variables energy and TEI.
+    excess over E_min in %; the Pearson correlation of the energy and TEI
+    maps over the feasible cells; and E_c_at_min, the consumed energy (no
+    regeneration) of the minimum-energy task.  ``ds`` needs variables
+    energy, E_c and TEI.
     """
     e_row = extrema(ds, "energy")[0]
     t_row = extrema(ds, "TEI")[0]
     at = {dim: t_row[f"{dim}_min"] for dim in ds.energy.dims}
+    at_min = {dim: e_row[f"{dim}_min"] for dim in ds.energy.dims}
     e_at = float(ds.energy.sel(at))
     both = np.isfinite(ds.energy.values) & np.isfinite(ds.TEI.values)
     corr = float(np.corrcoef(ds.energy.values[both], ds.TEI.values[both])[0, 1])
@@ -62,5 +65,5 @@ def tei_summary(ds: xr.Dataset) -> dict[str, Any]:
         "E_min": e_row["E_min"], "theta_min": e_row["theta_min"], "d_min": e_row["d_min"],
         "TEI_min": t_row["E_min"], "theta_tei": t_row["theta_min"], "d_tei": t_row["d_min"],
         "E_at_tei": e_at, "excess": 100.0 * (e_at - e_row["E_min"]) / e_row["E_min"],
-        "correlation": corr,
+        "correlation": corr, "E_c_at_min": float(ds.E_c.sel(at_min)),
     }  # fmt: skip
