@@ -59,7 +59,8 @@ def test_segment_endpoints_geometry():
     C = 0.5 * (A + B)
     np.testing.assert_allclose(np.hypot(C[:, 0], C[:, 1]), d, rtol=1e-12)
     np.testing.assert_allclose(np.arctan2(C[:, 1], C[:, 0]), np.angle(np.exp(1j * phi)), atol=1e-12)
-    np.testing.assert_allclose(A[:, 2], z) and np.testing.assert_allclose(B[:, 2], z)
+    np.testing.assert_allclose(A[:, 2], z)
+    np.testing.assert_allclose(B[:, 2], z)
     u = (B - A)[:, :2] / L
     oc = C[:, :2] / d[:, None]
     cos_t = np.sum(u * oc, -1)
@@ -74,7 +75,8 @@ def test_operational_trajectory_is_the_straight_line(law):
     B = np.array([[0.1, 0.15, -0.9]])
     p, pd, pdd = task.operational_trajectory(A, B)
     assert p.shape == pd.shape == pdd.shape == (1, 31, 3)
-    np.testing.assert_allclose(p[0, 0], A[0]) and np.testing.assert_allclose(p[0, -1], B[0], atol=1e-15)
+    np.testing.assert_allclose(p[0, 0], A[0])
+    np.testing.assert_allclose(p[0, -1], B[0], atol=1e-15)
     # on the line, velocity and acceleration along it
     rel = p[0] - A[0]
     np.testing.assert_allclose(np.cross(rel, B[0] - A[0]), 0, atol=1e-15)
@@ -82,3 +84,33 @@ def test_operational_trajectory_is_the_straight_line(law):
     np.testing.assert_allclose(np.cross(pdd[0], B[0] - A[0]), 0, atol=1e-12)
     t = task.time_grid()
     assert t[0] == 0 and t[-1] == pytest.approx(law.T) and len(t) == 31
+
+
+#: A reachable placement (d, phi, theta, z) per robot.
+REST_PLACEMENTS = {"par4": dict(d=0.3, phi=0.4, theta=1.0, z=-0.9), "scara": dict(d=0.5, phi=0.0, theta=1.0, z=-0.1)}
+
+
+@pytest.mark.parametrize("robot_name", ["par4", "scara"])
+@pytest.mark.parametrize("space", ["operational", "joint"])
+@pytest.mark.parametrize("kind", ["trapezoidal", "poly3", "poly5"])
+def test_every_law_is_rest_to_rest_on_the_end_points(robot_name, space, kind):
+    """Every law, planned in either space, starts at A and ends at B of Eq. 21 with zero
+    joint speed and tool speed at both ends (the executed path, from the pipeline's histories)."""
+    import taskenergy
+    from taskenergy.sweep import simulate
+
+    robot = taskenergy.get_robot(robot_name)
+    law = MotionLaw(kind=kind, T=0.15 if robot_name == "par4" else 0.8)
+    task = SegmentTask(L=0.15, law=law, n_samples=60, space=space)
+    pl = REST_PLACEMENTS[robot_name]
+    res = simulate(robot, task, **pl)
+    assert res.feasible
+    A, B = segment_endpoints(pl["d"], pl["phi"], pl["theta"], pl["z"], 0.15)
+    np.testing.assert_allclose(res.p[0], A.ravel(), atol=1e-9)
+    np.testing.assert_allclose(res.p[-1], B.ravel(), atol=1e-9)
+    np.testing.assert_allclose(res.qd[[0, -1]], 0.0, atol=1e-12)
+    if space == "operational":
+        np.testing.assert_allclose(res.pd[[0, -1]], 0.0, atol=1e-12)
+    else:  # pd, pdd from finite differences of p: finite everywhere, small at the ends
+        assert np.all(np.isfinite(res.pd)) and np.all(np.isfinite(res.pdd))
+        assert np.abs(res.pd[[0, -1]]).max() < 0.05 * np.abs(res.pd).max()

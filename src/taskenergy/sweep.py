@@ -289,9 +289,10 @@ def simulate(
     if task.space == "operational":
         delta = res.B[0] - res.A[0]
         pd, pdd = sd[:, None] * delta, sdd[:, None] * delta
-    else:
-        pd = np.gradient(p, t, axis=0)
-        pdd = np.gradient(pd, t, axis=0)
+    else:  # on the distinct times: the phase boundaries are duplicated nodes (MotionLaw.sample)
+        t_u, first, back = np.unique(t, return_index=True, return_inverse=True)
+        pd_u = np.gradient(p[first], t_u, axis=0)
+        pd, pdd = pd_u[back], np.gradient(pd_u, t_u, axis=0)[back]
     return TrajectoryResult(
         t=t, p=p, pd=pd, pdd=pdd, q=h["q"][0], qd=h["qd"][0], qdd=h["qdd"][0], tau=h["tau"][0],
         current=h["current"][0], power=h["power"][0],
