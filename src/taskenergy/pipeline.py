@@ -269,4 +269,3 @@ def hold_energy(robot: RobotModel, P: np.ndarray, T: float) -> EnergyArrays:
     """
     rest = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=T), n_samples=3)  # any law: at rest
     return run_segment(robot, rest, P, P).energy
-
