@@ -497,8 +497,8 @@ def scara_operational(k, p, pd, pdd, work, out, full):
 def scara_joint(k, q, qd, qdd, work, out, pos, full):
     """Inverse dynamics (Eqs. 14-17) along one joint trajectory and the tool path (Fig. 4).
 
-    q, qd, qdd : (3, n); writes ``out`` (6, 3, n), and ``pos`` (3, n) [m]
-    only when ``full``.  Returns False, before any dynamics, when any sample
+    q, qd, qdd : (3, n); writes ``out`` (6, 3, n) (rows 0 and 2 only when
+    ``full``), and ``pos`` (3, n) [m] only when ``full``.  Returns False, before any dynamics, when any sample
     breaks |theta_2| <= q2_max or the stroke (:func:`path_within_joint_limits`).
     The library calls cos, sin run in loops of their own, so that the
     dynamics loop stays free of calls (and vectorisable).
@@ -512,10 +512,12 @@ def scara_joint(k, q, qd, qdd, work, out, pos, full):
         c2, s2 = work[0, t], work[1, t]
         tau, tg, tf = joint_torques(k, c2, s2, qd[0, t], qd[1, t], qd[2, t], qdd[0, t], qdd[1, t], qdd[2, t])
         for j in range(3):
-            out[0, j, t], out[1, j, t], out[2, j, t] = q[j, t], qd[j, t], qdd[j, t]
+            out[1, j, t] = qd[j, t]
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
-    if full:
+    if full:  # rows 0 and 2 (copies of q, qdd) and the tool path only for histories
         for t in range(n):
+            for j in range(3):
+                out[0, j, t], out[2, j, t] = q[j, t], qdd[j, t]
             c1, s1 = np.cos(q[0, t]), np.sin(q[0, t])
             x, y, z = forward_kinematics_point(c1, s1, work[0, t], work[1, t], q[2, t], k.a1, k.a2, k.z0)
             pos[0, t], pos[1, t], pos[2, t] = x, y, z
