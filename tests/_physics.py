@@ -139,6 +139,14 @@ def phase_gauss(law, n_nodes: int = 16, t_end: float | None = None):
     return np.concatenate(ts), np.concatenate(ws)
 
 
+def work_terms(jt, w):
+    """W = int sum tau qd, W_f = int sum tau_f qd and gross = int sum |tau_i qd_i|, each (n,),
+    of joint histories ``jt`` (tau, tau_friction, qd: (n, n_t, n_joints)) with quadrature weights w."""
+    W = np.einsum("k,nki,nki->n", w, jt.tau, jt.qd)
+    W_f = np.einsum("k,nki,nki->n", w, jt.tau_friction, jt.qd)
+    return W, W_f, np.einsum("k,nki->n", w, np.abs(jt.tau * jt.qd))
+
+
 def work_balance(robot, law, A, B, t_end=None, n_nodes=16):
     """Mechanical work terms of moves A -> B over [0, t_end] (default: whole move).
 
@@ -149,9 +157,7 @@ def work_balance(robot, law, A, B, t_end=None, n_nodes=16):
     t, w = phase_gauss(law, n_nodes, t_end)
     p, pd, pdd = straight_move(law, A, B, t)
     jt = robot.dynamics_operational(p, pd, pdd)
-    W = np.einsum("k,nki,nki->n", w, jt.tau, jt.qd)
-    W_f = np.einsum("k,nki,nki->n", w, jt.tau_friction, jt.qd)
-    gross = np.einsum("k,nki->n", w, np.abs(jt.tau * jt.qd))
+    W, W_f, gross = work_terms(jt, w)
     t_e = np.array([0.0, law.T if t_end is None else t_end])
     pe, pde, pdde = straight_move(law, A, B, t_e)
     je = robot.dynamics_operational(pe, pde, np.zeros_like(pdde))

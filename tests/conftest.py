@@ -18,17 +18,26 @@ def par4():
 
 
 @pytest.fixture(scope="session")
-def variant():
-    """Factory of (cached) robots with overrides: variant(arm_gravity="printed")."""
+def robot_factory():
+    """robot_factory(name) -> make(variant=None, **overrides): robots built once per session."""
     cache = {}
 
-    def make(name=None, **overrides):
-        key = (name, tuple(sorted(overrides.items())))
-        if key not in cache:
-            cache[key] = taskenergy.get_robot("par4", name, overrides or None)
-        return cache[key]
+    def factory(robot_name):
+        def make(name=None, **overrides):
+            key = (robot_name, name, tuple(sorted(overrides.items())))
+            if key not in cache:
+                cache[key] = taskenergy.get_robot(robot_name, name, overrides or None)
+            return cache[key]
 
-    return make
+        return make
+
+    return factory
+
+
+@pytest.fixture(scope="session")
+def variant(robot_factory):
+    """Factory of (cached) Par4 robots with overrides: variant(arm_gravity="printed")."""
+    return robot_factory("par4")
 
 
 @pytest.fixture(scope="session")

@@ -14,6 +14,7 @@ from _physics import (
     platform_points,
     potential_energy,
     translating_mass,
+    work_terms,
 )
 from taskenergy.motion import quintic_profile
 from taskenergy.tasks import SegmentTask, segment_endpoints
@@ -85,9 +86,7 @@ def test_joint_move_energy_balance_rest_to_rest(par4, turn):
     q, qd, qdd = _joint_move(P, t, vt_b)
     jj, pos = par4.dynamics_joint(q, qd, qdd)
     assert jj.feasible.all()
-    W = np.einsum("k,nki,nki->n", w, jj.tau, jj.qd)
-    W_f = np.einsum("k,nki,nki->n", w, jj.tau_friction, jj.qd)
-    gross = np.einsum("k,nki->n", w, np.abs(jj.tau * jj.qd))
+    W, W_f, gross = work_terms(jj, w)
     qe, qde, _ = _joint_move(P, [0.0, T_MOVE], vt_b)
     je, pe = par4.dynamics_joint(qe, qde, 0 * qde)
     assert je.feasible.all()
@@ -115,9 +114,7 @@ def test_joint_move_energy_balance_mid_move(par4):
     q, qd, qdd = _joint_move(P, t, VT_B)
     jj, _ = par4.dynamics_joint(q, qd, qdd)
     assert jj.feasible.all()
-    W = np.einsum("k,nki,nki->n", w, jj.tau, jj.qd)
-    W_f = np.einsum("k,nki,nki->n", w, jj.tau_friction, jj.qd)
-    gross = np.einsum("k,nki->n", w, np.abs(jj.tau * jj.qd))
+    W, W_f, gross = work_terms(jj, w)
     qe, qde, _ = _joint_move(P, np.array([0.0, t_end]), VT_B)
     _, pe = par4.dynamics_joint(qe, qde, 0 * qde)
     U = par4.potential_energy(qe, pe)

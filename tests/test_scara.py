@@ -20,6 +20,8 @@ from taskenergy.pipeline import run_pipeline
 from taskenergy.sweep import simulate
 from taskenergy.tasks import SegmentTask, segment_endpoints
 
+from _physics import work_terms
+
 Z_TASK = -0.1  # task height: q3 = 0.1 m with z_0 = 0
 
 
@@ -29,16 +31,9 @@ def scara():
 
 
 @pytest.fixture(scope="module")
-def make():
-    cache = {}
-
-    def build(variant=None, **overrides):
-        key = (variant, tuple(sorted(overrides.items())))
-        if key not in cache:
-            cache[key] = taskenergy.get_robot("scara", variant, overrides or None)
-        return cache[key]
-
-    return build
+def make(robot_factory):
+    """Factory of (cached) SCARA robots: make(variant=None, **overrides)."""
+    return robot_factory("scara")
 
 
 def _annulus_points(P, n, seed, margin=0.02, z=(-0.25, -0.05)):
@@ -270,10 +265,11 @@ def _work_balance(robot, A, B, T=0.8, t_end=None, n_nodes=40):
     P = robot.params
     m_quill = P.m_l[2] + P.m_p + (P.m_m[2] if P.motor3_mount == "quill" else 0.0)
     K = robot.kinetic_energy(q_e, qd_e, p_e, pd_e)
+    W, W_f, gross = work_terms(jt, w)
     return {
-        "W": np.einsum("k,nki,nki->n", w, jt.tau, jt.qd),
-        "W_f": np.einsum("k,nki,nki->n", w, jt.tau_friction, jt.qd),
-        "gross": np.einsum("k,nki->n", w, np.abs(jt.tau * jt.qd)),
+        "W": W,
+        "W_f": W_f,
+        "gross": gross,
         "dU": P.g * m_quill * (p_e[:, 1, 2] - p_e[:, 0, 2]),
         "dK": K[:, 1] - K[:, 0],
         "feasible": jt.feasible,
