@@ -303,6 +303,19 @@ class RobotModel(ABC):
         return len(self.joint_names)
 
     @property
+    def prismatic(self) -> tuple[bool, ...]:
+        """Per joint: True for a prismatic joint (units m, m/s, N), False for a
+        revolute one (rad, rad/s, N m)."""
+        return (False,) * self.n_joints
+
+    def joint_units(self, quantity: str) -> tuple[str, ...]:
+        """Per-joint unit of ``quantity``: one of q, qd, qdd, tau."""
+        units = {"q": ("rad", "m"), "qd": ("rad/s", "m/s"), "qdd": ("rad/s^2", "m/s^2"), "tau": ("N m", "N")}
+        if quantity not in units:
+            raise InputError(f"joint quantity {quantity!r}: allowed {sorted(units)}")
+        return tuple(units[quantity][p] for p in self.prismatic)
+
+    @property
     def regeneration(self) -> Regeneration:
         """How the drives handle braking energy (see ``energy.drawn_energy``)."""
         return self.params.regeneration

@@ -644,6 +644,7 @@ class Scara(RobotModel):
     name: ClassVar[str] = "scara"
     parameters_class: ClassVar[type[Parameters]] = ScaraParameters
     joint_names: ClassVar[tuple[str, ...]] = ("theta1", "theta2", "q3")
+    prismatic: ClassVar[tuple[bool, ...]] = (False, False, True)  # type: ignore[misc]
     params: ScaraParameters
 
     # --- derived constants --------------------------------------------------

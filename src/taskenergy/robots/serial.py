@@ -36,6 +36,7 @@ from ..errors import InputError
 from .base import ModelFile, Parameters, RobotModel, build_parameters, joint_trajectory, operational_trajectory, task_inertia
 from .card import TCP_FRAME, Card, build_model
 from .chain import (
+    PRISMATIC,
     CHAIN_WORK_COLS,
     Chain,
     chain_from_pinocchio,
@@ -605,6 +606,10 @@ class SerialArm(RobotModel):
         self._check_per_joint()
         self.chain = chain_from_pinocchio(self.pin_model, TCP_FRAME)
         self._kernel = self._build_kernel()
+
+    @property
+    def prismatic(self) -> tuple[bool, ...]:
+        return tuple(bool(k == PRISMATIC) for k in self.chain.kind)
 
     def with_overrides(self, **overrides: Any) -> SerialArm:
         merged = {**self._overrides(), **overrides}
