@@ -36,6 +36,16 @@ def _cache_dir() -> Path:
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = str(_cache_dir())
 
+
+def cache_folder() -> Path:
+    """Where the compiled kernels are kept between runs."""
+    return Path(numba.config.CACHE_DIR)
+
+
+def is_cached(module: str) -> bool:
+    """Whether the disk cache holds compiled kernels of ``module`` (e.g. "scara")."""
+    return any(cache_folder().rglob(f"{module}.*.nbi"))
+
 # LLVM vectorises a loop only if it needs at most 8 runtime checks that its
 # arrays do not overlap (the default); a robot hook reads 9 path rows and
 # writes 18 joint rows, far more.  The checks run once per loop entry (one

@@ -47,9 +47,10 @@ class Case:
         self, n_samples: int | None = None, law: str | None = None, space: str | None = None
     ) -> SegmentTask:
         """The case's task; the motion law, planning space and samples may be overridden."""
-        return SegmentTask.build(
-            L=self.L, law=MotionLaw.build(kind=law or self.law, T=self.T),
-            n_samples=n_samples or self.samples, reverse=self.reverse, space=space or self.space,
+        return SegmentTask(
+            L=self.L, law=MotionLaw(kind=law if law is not None else self.law, T=self.T),
+            n_samples=n_samples if n_samples is not None else self.samples, reverse=self.reverse,
+            space=space if space is not None else self.space,
         )  # fmt: skip
 
     def grid(self, points: int | None = None) -> dict[str, float | np.ndarray]:

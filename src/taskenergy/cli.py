@@ -10,6 +10,7 @@ import csv
 import io
 import json
 import math
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,26 +19,129 @@ from typing import Annotated, Any, Optional
 import numpy as np
 import typer
 from rich.console import Console
-from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
+from rich.text import Text
+from typer.core import TyperGroup
 
 from . import __version__
+from ._jit import cache_folder, is_cached
 from .cases import available_papers, cases_for
 from .energy import BREAKDOWN_DOC
 from .errors import InputError
+from .files import check_output_dir, check_output_file
 from .motion import MotionLaw
+from .optimize import MEASURES, OBJECTIVES, TIMING_VARIABLES
+from .provenance import comment_lines, flat, provenance, task_record
 from .robots import RobotModel, get_robot, robot_names
 from .summary import extrema, tei_summary
-from .sweep import energy_map, simulate
-from .tasks import SegmentTask, check_placement
+from .sweep import check_memory, energy_map, simulate
+from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
+
+LAWS = ("trapezoidal", "poly3", "poly5")
+SPACES = ("operational", "joint")
+
+class Real:
+    """Parser of a finite number in an interval, with its SI unit: NaN, inf and
+    out-of-range values are refused at the edge, naming the option and the range."""
+
+    __name__ = "float"
+
+    def __init__(self, low: float | None = None, high: float | None = None, unit: str = "",
+                 open_low: bool = False, open_high: bool = False) -> None:  # fmt: skip
+        self.low, self.high, self.unit, self.open_low, self.open_high = low, high, unit, open_low, open_high
+
+    def describe(self) -> str:
+        lo = "(" if self.open_low or self.low is None else "["
+        hi = ")" if self.open_high or self.high is None else "]"
+        a = "-inf" if self.low is None else f"{self.low:g}"
+        b = "inf" if self.high is None else f"{self.high:g}"
+        return f"a finite number in {lo}{a}, {b}{hi}" + (f" {self.unit}" if self.unit else "")
+
+    def __call__(self, value: Any) -> float:
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{value!r}: expected {self.describe()}") from None
+        below = self.low is not None and (x <= self.low if self.open_low else x < self.low)
+        above = self.high is not None and (x >= self.high if self.open_high else x > self.high)
+        if not math.isfinite(x) or below or above:
+            raise ValueError(f"{value!r}: expected {self.describe()}")
+        return x
+
+
+class Whole:
+    """Parser of an integer in [low, high]."""
+
+    __name__ = "integer"
+
+    def __init__(self, low: int, high: int) -> None:
+        self.low, self.high = low, high
+
+    def __call__(self, value: Any) -> int:
+        try:
+            n = int(str(value).strip())
+        except ValueError:
+            raise ValueError(f"{value!r}: expected an integer in [{self.low}, {self.high}]") from None
+        if not self.low <= n <= self.high:
+            raise ValueError(f"{value!r}: expected an integer in [{self.low}, {self.high}]")
+        return n
+
+
+class OneOf:
+    """Parser of one name out of a fixed list."""
+
+    __name__ = "name"
+
+    def __init__(self, *names: str) -> None:
+        self.names = names
+
+    def __call__(self, value: Any) -> str:
+        if value not in self.names:
+            raise ValueError(f"{value!r}: allowed {', '.join(self.names)}")
+        return str(value)
+
+
+class OneLineErrors(TyperGroup):
+    """Every error a user can cause ends in one line on stderr: usage errors and
+    input errors with exit code 2, a file that cannot be written or memory that
+    runs out with exit code 1 — never a traceback."""
+
+    def main(self, args: Any = None, prog_name: str | None = None, complete_var: str | None = None,
+             standalone_mode: bool = True, **extra: Any) -> Any:  # fmt: skip
+        code = 0
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+            code = rv if isinstance(rv, int) else 0
+        except typer.TyperException as exc:  # typer's usage errors (its vendored click's)
+            if type(exc).__name__ == "NoArgsIsHelpError":
+                print(exc.format_message())
+            else:
+                _error(exc.format_message().replace("Value error, ", ""))
+            code = exc.exit_code
+        except typer.Abort:
+            _error("aborted")
+            code = 1
+        except MemoryError:
+            _error("out of memory: use a coarser grid or fewer samples")
+            code = 1
+        except OSError as exc:
+            _error(f"cannot write {exc.filename or 'an output file'}: {exc.strerror or exc}")
+            code = 1
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
 
 app = typer.Typer(
+    cls=OneLineErrors,
     add_completion=False,
     no_args_is_help=True,
-    help="Where to put a robot task so that the robot spends the least energy doing it.",
+    rich_markup_mode=None,
+    help="Where to put a robot task so that the robot spends the least energy doing it (SI units throughout).",
 )
-console = Console()
+console = Console(highlight=False)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 #: Work (placements x samples) above which a sweep shows a progress bar (~1 s).
 PROGRESS_THRESHOLD = 2_000_000
@@ -50,14 +154,44 @@ VariantOpt = Annotated[
 ]
 SetOpt = Annotated[
     Optional[list[str]],
-    typer.Option("--set", help="override a parameter by its paper symbol: NAME=VALUE (SI units)"),
+    typer.Option("--set", help="override a parameter by its paper symbol: NAME=VALUE or NAME[i]=VALUE (SI units)"),
 ]
-SamplesOpt = Annotated[Optional[int], typer.Option("--samples", help="time samples per trajectory (default: the robot paper's)")]
-LawOpt = Annotated[Optional[str], typer.Option("--law", help="motion law: trapezoidal, poly3, poly5 (default: the robot paper's)")]
-SpaceOpt = Annotated[Optional[str], typer.Option("--space", help="plan in operational or joint space (default: the robot paper's)")]
+SamplesOpt = Annotated[Optional[int], typer.Option("--samples", parser=Whole(3, 100_000),
+                                                   help="time samples per trajectory, 3..100000 (default: the robot paper's)")]  # fmt: skip
+LawOpt = Annotated[Optional[str], typer.Option("--law", parser=OneOf(*LAWS),
+                                               help="motion law: trapezoidal, poly3 or poly5 (default: the robot paper's)")]  # fmt: skip
+SpaceOpt = Annotated[Optional[str], typer.Option("--space", parser=OneOf(*SPACES),
+                                                 help="plan in operational or joint space (default: the robot paper's)")]  # fmt: skip
+SeedOpt = Annotated[int, typer.Option(parser=Whole(0, 2**32 - 1), help="random seed (same seed, same answer)")]
+ANGLE = Real(-2 * math.pi, 2 * math.pi, "rad")
+
+
+def _error(message: str) -> None:
+    """One line on stderr: ``error: <message>`` (newlines folded)."""
+    err_console.print(f"error: {' '.join(message.split())}", style="red", markup=False)
+
+
+def _say(text: str, style: str | None = None) -> None:
+    """A line on stdout, printed as given (no markup: brackets are units)."""
+    console.print(text, style=style, markup=False)
+
+
+def _table(title: str, *columns: str) -> Table:
+    """A rich table whose title and headers are plain text ([m], [J] stay visible)."""
+    table = Table(title=Text(title))
+    for c in columns:
+        table.add_column(Text(c))
+    return table
+
+
+def _row(table: Table, *cells: str, style: str | None = None) -> None:
+    table.add_row(*(Text(c) for c in cells), style=style)
 
 
 def _parse_value(text: str) -> Any:
+    """An override value: a number, a list of numbers (a,b,c), true/false, or a word."""
+    if "," in text:
+        return tuple(_parse_value(part.strip()) for part in text.strip("()[]").split(","))
     for cast in (int, float):
         try:
             return cast(text)
@@ -66,14 +200,18 @@ def _parse_value(text: str) -> Any:
     return {"true": True, "false": False}.get(text.lower(), text)
 
 
-def _robot(name: str, variant: str | None, sets: list[str] | None) -> RobotModel:
+def _overrides(sets: list[str] | None) -> dict[str, Any]:
     overrides = {}
     for item in sets or []:
         key, sep, value = item.partition("=")
-        if not sep or not key:
+        if not sep or not key.strip() or not value.strip():
             raise InputError(f"--set {item!r}: expected NAME=VALUE")
         overrides[key.strip()] = _parse_value(value.strip())
-    return get_robot(name, variant, overrides)
+    return overrides
+
+
+def _robot(name: str, variant: str | None, sets: list[str] | None) -> RobotModel:
+    return get_robot(name, variant, _overrides(sets))
 
 
 def _jsonable(obj: Any) -> Any:
@@ -85,7 +223,7 @@ def _jsonable(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return _jsonable(obj.tolist())
     if isinstance(obj, (float, np.floating)):
-        return None if math.isnan(obj) else float(obj)
+        return None if not math.isfinite(obj) else float(obj)
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.bool_):
@@ -93,52 +231,101 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
+def _command() -> str:
+    """The command line that made an output, for its provenance."""
+    return " ".join(["taskenergy", *sys.argv[1:]]) if Path(sys.argv[0]).name.startswith("taskenergy") else ""
+
+
+def _record(robot: RobotModel, task: Any, **extra: Any) -> dict[str, Any]:
+    """Provenance of a CLI output: robot, variant, overrides, task, version, command."""
+    return provenance(robot, task, **extra, command=_command())
+
+
 def _write_json(path: Path, doc: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(_jsonable(doc), indent=1))
-    console.print(f"wrote {path}")
+    _say(f"wrote {path}")
+
+
+def _save_figure(fig: Any, path: Path, record: dict[str, Any]) -> None:
+    from .plots import save_figure
+
+    save_figure(fig, path, provenance=flat(record))
+    _say(f"wrote {path}")
+
+
+def _save_map(ds: Any, path: Path) -> None:
+    from .files import save_map
+
+    ds.attrs["command"] = _command()
+    _say(f"wrote {save_map(ds, path)}")
 
 
 @contextmanager
-def _progress(work: int, total: int, label: str) -> Iterator[Any]:
-    """A rich progress bar over ``total`` placements when ``work`` is large."""
-    if work < PROGRESS_THRESHOLD:
-        yield None
+def _progress(total: int, label: str, show: bool = True) -> Iterator[Any]:
+    """A rich progress bar over ``total`` steps (on a terminal, when ``show``),
+    yielding ``advance(n=1, total=None)`` (``total`` resets the bar's length); else a no-op."""
+    if not show or not console.is_terminal:
+        yield lambda n=1, total=None: None
         return
     with Progress(
         TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeRemainingColumn(), console=console, transient=True,
     ) as bar:  # fmt: skip
         task = bar.add_task(label, total=total)
-        yield lambda n: bar.advance(task, n)
+        yield lambda n=1, total=None: bar.update(task, advance=n, total=total)
+
+
+@contextmanager
+def _computing(robot: RobotModel, what: str) -> Iterator[None]:
+    """A spinner while ``what`` runs; says so when the robot's kernels compile first."""
+    module = type(robot).__module__.rsplit(".", 1)[-1]
+    cold = not is_cached(module) or not is_cached("pipeline")
+    if cold:
+        console.print(f"compiling kernels, first run only (about 40 s per robot and planning space; "
+                          f"cached in {cache_folder()})", style="dim", markup=False)  # fmt: skip
+    if not console.is_terminal:
+        yield
+        return
+    with console.status(Text(f"{what} ...")):
+        yield
 
 
 def _fail(exc: Exception) -> None:
-    console.print(f"[red]error:[/red] {exc}")
+    _error(str(exc))
     raise typer.Exit(2)
 
 
+def _version(value: bool) -> None:
+    if value:
+        print(f"taskenergy {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def main() -> None:
+def main(
+    version: Annotated[Optional[bool], typer.Option("--version", callback=_version, is_eager=True,
+                                                    help="print the version and exit")] = None,  # fmt: skip
+) -> None:
     """taskenergy: energy models, task-placement maps and their optima."""
 
 
 @app.command()
 def version() -> None:
     """Print the version."""
-    console.print(__version__)
+    print(f"taskenergy {__version__}")
 
 
 @app.command()
 def robots() -> None:
     """List the built-in robot models and the shipped robot cards, with their variants."""
-    table = Table("robot", "model", "joints", "regeneration", "variants", "cases")
+    table = _table("robots", "robot", "model", "joints", "regeneration", "variants", "cases")
     for name in robot_names():
         r = get_robot(name)
         cases = ", ".join(cases_for(name))
-        table.add_row(name, r.file.title, str(r.n_joints), r.regeneration, ", ".join(r.file.variants), cases)
+        _row(table, name, r.file.title, str(r.n_joints), r.regeneration, ", ".join(r.file.variants), cases)
     console.print(table)
-    console.print("A robot card of your own: pass its path instead of a name (docs/cards.md).")
+    _say("A robot card of your own: pass its path instead of a name (docs/cards.md).")
 
 
 @app.command()
@@ -158,99 +345,144 @@ def show(
     for row in rows:
         row["source"] = sources.get(row["name"], "")
     if as_json:
-        print(json.dumps(_jsonable({"robot": robot, "variant": variant or "default",
-                                    "source": r.file.source, "parameters": rows}), indent=1))  # fmt: skip
+        print(json.dumps(_jsonable({**provenance(r), "source": r.file.source, "parameters": rows}), indent=1))
         return
     columns = ["name", "symbol", "value", "unit", "description"] + (["source"] if sources else [])
-    table = Table(*columns, title=f"{r.file.title} ({r.file.source})")
+    table = _table(f"{r.file.title} ({r.file.source}), variant {r.variant or 'default'}", *columns)
     for row in rows:
-        table.add_row(*(escape(str(row[c])) for c in columns))
+        _row(table, *(str(row[c]) for c in columns))
     console.print(table)
     if sources:
-        console.print(f"URDF: {r.card.urdf}\njoints: {', '.join(r.joint_names)}")
+        _say(f"URDF: {r.card.urdf}\njoints: {', '.join(r.joint_names)}")
+
+
+def _case_task(case: Any, samples: int | None, law: str | None, space: str | None, length: float | None,
+               time: float | None, accel: float | None = None, decel: float | None = None,
+               reverse: bool | None = None) -> SegmentTask:  # fmt: skip
+    """The case's task with every option the user gave replaced (None: the case's)."""
+    task = case.task(samples, law, space)
+    given = {k: v for k, v in (("T", time), ("accel_fraction", accel), ("decel_fraction", decel)) if v is not None}
+    motion = MotionLaw(**(task.law.model_dump() | given))
+    given = {k: v for k, v in (("L", length), ("reverse", reverse)) if v is not None}
+    return SegmentTask(**(task.model_dump() | given | {"law": motion}))
+
+
+def _limits_note(robot: RobotModel) -> str | None:
+    """Which limits the robot's parameters give, or a warning that none are checked."""
+    given = [k for k, v in robot.limits().items() if v is not None]
+    if given:
+        return None
+    return ("not checked: this robot's parameters give no torque or current limits "
+            "(set them with --set tau_max=... --set i_max=...)")  # fmt: skip
+
+
+Distance = Real(0.0, None, "m")
+Height = Real(None, None, "m")
+Length = Real(0.0, None, "m", open_low=True)
+Duration = Real(0.0, 1e3, "s", open_low=True)
+Fraction = Real(0.0, 1.0, "(fraction of T)", open_low=True, open_high=True)
 
 
 @app.command()
 def trajectory(
     robot: RobotArg,
-    d: Annotated[float, typer.Option(help="distance of the task midpoint from the axis [m]")],
-    theta: Annotated[float, typer.Option(help="orientation of the task from the segment d [rad]")],
-    phi: Annotated[
-        Optional[float], typer.Option(help="angle of the midpoint from the x axis [rad] (default: the robot paper's, if fixed)")
-    ] = None,
-    z: Annotated[Optional[float], typer.Option(help="height of the task [m] (default: the robot paper's, if fixed)")] = None,
-    length: Annotated[Optional[float], typer.Option(help="path length L [m] (default: the robot paper's)")] = None,
-    time: Annotated[Optional[float], typer.Option(help="execution time T [s] (default: the robot paper's)")] = None,
-    accel: Annotated[float, typer.Option(help="acceleration time t1 / T (trapezoidal law)")] = 1 / 3,
-    decel: Annotated[float, typer.Option(help="deceleration time t3 / T (trapezoidal law)")] = 1 / 3,
+    d: Annotated[float, typer.Option(parser=Distance, help="distance of the task midpoint from the axis [m], >= 0")],
+    theta: Annotated[float, typer.Option(parser=ANGLE, help="orientation of the task from the segment d [rad]")],
+    phi: Annotated[Optional[float], typer.Option(parser=ANGLE, help="angle of the midpoint from the x axis [rad] (default: the robot paper's, if fixed)")] = None,
+    z: Annotated[Optional[float], typer.Option(parser=Height, help="height of the task [m] (default: the robot paper's, if fixed)")] = None,
+    length: Annotated[Optional[float], typer.Option(parser=Length, help="path length L [m], > 0 (default: the robot paper's)")] = None,
+    time: Annotated[Optional[float], typer.Option(parser=Duration, help="execution time T [s], in (0, 1000] (default: the robot paper's)")] = None,
+    accel: Annotated[Optional[float], typer.Option(parser=Fraction, help="acceleration time t1/T, in (0, 1) (trapezoidal law; default 1/3)")] = None,
+    decel: Annotated[Optional[float], typer.Option(parser=Fraction, help="deceleration time t3/T, in (0, 1) (trapezoidal law; default 1/3)")] = None,
     law: LawOpt = None,
     space: SpaceOpt = None,
     samples: SamplesOpt = None,
-    reverse: Annotated[bool, typer.Option(help="travel from P_B to P_A")] = False,
+    reverse: Annotated[Optional[bool], typer.Option("--reverse/--forward", help="travel P_B -> P_A / P_A -> P_B (default: the robot paper's case)")] = None,
     variant: VariantOpt = None,
     set_: SetOpt = None,
-    json_file: Annotated[Optional[Path], typer.Option("--json", help="write histories and energies")] = None,
-    csv_file: Annotated[Optional[Path], typer.Option("--csv", help="write the time histories")] = None,
-    plot: Annotated[Optional[Path], typer.Option(help="write a PNG of the histories")] = None,
+    json_file: Annotated[Optional[Path], typer.Option("--json", help="write histories, energies and provenance")] = None,
+    csv_file: Annotated[Optional[Path], typer.Option("--csv", help="write the time histories (provenance in # lines)")] = None,
+    plot: Annotated[Optional[Path], typer.Option(help="write a figure of the histories (png, pdf, svg, ...)")] = None,
 ) -> None:
     """Execute one placed task (Par4 paper, Figs. 6-7): torques, currents, power, energy."""
     try:
+        for path, option, figure in ((json_file, "--json", False), (csv_file, "--csv", False), (plot, "--plot", True)):
+            if path is not None:
+                check_output_file(path, option, figure)
         r = _robot(robot, variant, set_)
         base = _default_case(robot)
         phi, z = (_paper_value(base, name, value) for name, value in (("phi", phi), ("z", z)))
-        motion = MotionLaw.build(
-            kind=law or base.law, T=time or base.T, accel_fraction=accel, decel_fraction=decel
-        )
-        task = SegmentTask.build(
-            L=length or base.L, law=motion, n_samples=samples or base.samples,
-            reverse=reverse, space=space or base.space,
-        )  # fmt: skip
-        res = simulate(r, task, d=d, phi=phi, theta=theta, z=z)
+        task = _case_task(base, samples, law, space, length, time, accel, decel, reverse)
+        with _computing(r, "computing the trajectory"):
+            res = simulate(r, task, d=d, phi=phi, theta=theta, z=z)
     except InputError as exc:
         _fail(exc)
+    placement = {"d": d, "phi": phi, "theta": theta, "z": z}
+    record = _record(r, task, placement=placement)
+    limits = _limits_note(r)
     if not res.feasible:
-        console.print("[yellow]the task is unreachable or crosses a singularity: energies are NaN[/yellow]")
+        _say("the task is unreachable or crosses a singularity: energies are NaN", "yellow")
     elif not res.within_limits:
-        console.print("[yellow]the task exceeds a joint torque or motor current limit of the robot: "
-                      "the drives could not follow it[/yellow]")  # fmt: skip
-    table = Table("quantity", "value [J]", "meaning", title=f"{robot}: d={d} m, phi={phi} rad, theta={theta} rad, z={z} m")
-    table.add_row("energy", f"{res.energy:.4f}", f"drawn by the drives (regeneration: {res.regeneration})")
+        _say("NOT FEASIBLE FOR THIS ROBOT: the task exceeds a joint torque or motor current limit; "
+             "the drives could not follow it and the energies below are not physical", "bold yellow")  # fmt: skip
+    law_ = task.law
+    table = _table(
+        f"{r.name} ({r.variant or 'default'}; {law_.kind}, {task.space} space, T = {law_.T:g} s, L = {task.L:g} m, "
+        f"{record['task']['direction']}): d = {d:g} m, phi = {phi:g} rad, theta = {theta:g} rad, z = {z:g} m",
+        "quantity", "value", "meaning",
+    )  # fmt: skip
+    _row(table, "energy [J]", f"{res.energy:.4f}", f"drawn by the drives (regeneration: {res.regeneration})")
     for key, doc in (("E_c", "consumed"), ("E_e", "net electric"), ("E_r", "recovered")):
-        table.add_row(key, f"{getattr(res, key):.4f}", doc)
+        _row(table, f"{key} [J]", f"{getattr(res, key):.4f}", doc)
     for j, e in enumerate(res.E_c_motor):
-        table.add_row(f"E_c motor {j + 1}", f"{e:.4f}", "consumed by this motor")
-    table.add_row("E_hold", f"{res.E_hold:.4f}", "drawn holding the start point at rest for T (gravity load)")
+        _row(table, f"E_c motor {j + 1} [J]", f"{e:.4f}", "consumed by this motor")
+    _row(table, "E_hold [J]", f"{res.E_hold:.4f}", "drawn holding the start point at rest for T (gravity load)")
     for key, value in res.breakdown.items():
-        table.add_row(f"  {key}", f"{value:.4f}", BREAKDOWN_DOC[key])
+        _row(table, f"  {key} [J]", f"{value:.4f}", BREAKDOWN_DOC[key])
+    units = r.joint_units("tau")
+    peaks = np.nanmax(np.abs(res.tau), axis=0) if res.feasible else np.full(r.n_joints, np.nan)
+    for j, (name, unit) in enumerate(zip(r.joint_names, units)):
+        _row(table, f"peak |tau| {name} [{unit}]", f"{peaks[j]:.4g}", "peak joint force or torque")
+    i_peak = np.nanmax(np.abs(res.current), axis=0) if res.feasible else np.full(r.n_joints, np.nan)
+    _row(table, "peak |i| [A]", ", ".join(f"{v:.4g}" for v in i_peak), "peak motor currents")
+    verdict = "not checked" if limits else ("yes" if res.within_limits else "NO")
+    _row(table, "within limits", verdict, limits or "peak torques and currents vs tau_max, i_max",
+         style=None if res.within_limits else "bold yellow")  # fmt: skip
     console.print(table)
     if json_file:
         _write_json(json_file, {
-            "robot": robot, "variant": variant or "default", "regeneration": res.regeneration,
-            "placement": {"d": d, "phi": phi, "theta": theta, "z": z},
-            "task": task.model_dump(), "feasible": res.feasible, "within_limits": res.within_limits,
+            **record, "feasible": res.feasible, "within_limits": res.within_limits,
+            "limits_checked": limits is None, "regeneration": res.regeneration,
+            "units": {"q": r.joint_units("q"), "qd": r.joint_units("qd"), "qdd": r.joint_units("qdd"),
+                      "tau": r.joint_units("tau"), "current": "A", "power": "W", "energy": "J", "t": "s", "p": "m"},
             "t": res.t, "p": res.p, "q": res.q, "qd": res.qd, "qdd": res.qdd, "tau": res.tau,
             "current": res.current, "power": res.power,
             "E_c": res.E_c, "E_e": res.E_e, "E_r": res.E_r, "energy": res.energy,
             "E_c_motor": res.E_c_motor, "E_hold": res.E_hold, "breakdown": res.breakdown,
         })  # fmt: skip
     if csv_file:
-        csv_file.parent.mkdir(parents=True, exist_ok=True)
-        names = r.joint_names
-        cols = {"t": res.t[:, None], "x,y,z": res.p, "q": res.q, "qd": res.qd, "qdd": res.qdd,
-                "tau": res.tau, "i": res.current, "P": res.power}  # fmt: skip
-        header = ["t [s]", "x [m]", "y [m]", "z [m]"]
-        units = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m", "i": "A", "P": "W"}
-        header += [f"{k}{j + 1} [{u}]" for k, u in units.items() for j in range(len(names))]
-        with csv_file.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(header)
-            writer.writerows(np.hstack(list(cols.values())).tolist())
-        console.print(f"wrote {csv_file}")
+        _write_csv(csv_file, r, res, record)
     if plot:
-        from .plots import plot_trajectory, save_figure
+        from .plots import plot_trajectory
 
-        save_figure(plot_trajectory(res), plot)
-        console.print(f"wrote {plot}")
+        _save_figure(plot_trajectory(res, r), plot, record)
+
+
+def _write_csv(path: Path, robot: RobotModel, res: Any, record: dict[str, Any]) -> None:
+    """Time histories, one row per sample, units in the header, provenance in # lines."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cols = [res.t[:, None], res.p, res.q, res.qd, res.qdd, res.tau, res.current, res.power]
+    header = ["t [s]", "x [m]", "y [m]", "z [m]"]
+    for key in ("q", "qd", "qdd", "tau"):
+        header += [f"{key}{j + 1} [{u}]" for j, u in enumerate(robot.joint_units(key))]
+    for key, unit in (("i", "A"), ("P", "W")):
+        header += [f"{key}{j + 1} [{unit}]" for j in range(robot.n_joints)]
+    with path.open("w", newline="") as fh:
+        fh.write("\n".join(comment_lines(record)) + "\n")
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        writer.writerows(np.hstack(cols).tolist())
+    _say(f"wrote {path}")
 
 
 def _default_case(robot: str) -> Any:
@@ -273,9 +505,9 @@ def _paper_value(case: Any, name: str, value: float | None) -> float:
 
 def _print_extrema(title: str, rows: list[dict[str, Any]]) -> None:
     keys = list(rows[0])
-    table = Table(*keys, title=title)
+    table = _table(title, *keys)
     for row in rows:
-        table.add_row(*(f"{row[k]:.4g}" for k in keys))
+        _row(table, *(f"{row[k]:.4g}" for k in keys))
     console.print(table)
 
 
@@ -285,14 +517,24 @@ def _parse_grid(name: str, text: str) -> float | np.ndarray:
     try:
         if len(parts) == 1:
             return float(parts[0])
-        if len(parts) == 3 and int(parts[2]) >= 2:
+        if len(parts) == 3 and 2 <= int(parts[2]) <= 1_000_000:
             return np.linspace(float(parts[0]), float(parts[1]), int(parts[2]))
     except ValueError:
         pass
-    raise InputError(f"--{name} {text!r}: expected VALUE or START:STOP:N with N >= 2 (SI units)")
+    raise InputError(f"--{name} {text!r}: expected VALUE or START:STOP:N with 2 <= N <= 1000000 (SI units)")
 
 
-GridOpt = Annotated[Optional[str], typer.Option(help="VALUE, or START:STOP:N (default: the case's)")]
+def _case(robot: str, case: str | None) -> Any:
+    """A named case of the robot's paper or card (default: the first)."""
+    cases = cases_for(robot)
+    if case is not None and case not in cases:
+        raise InputError(f"--case {case!r}: allowed {sorted(cases)} for robot {robot!r}")
+    return cases[case] if case is not None else _default_case(robot)
+
+
+GridOpt = Annotated[Optional[str], typer.Option(help="VALUE, or START:STOP:N (SI units; default: the case's)")]
+GridPointsOpt = Annotated[Optional[int], typer.Option(parser=Whole(2, 1_000_000),
+                                                      help="values per swept variable, >= 2 (default: the paper's)")]  # fmt: skip
 
 
 @app.command("map")
@@ -303,58 +545,56 @@ def map_(
     phi: GridOpt = None,
     theta: GridOpt = None,
     z: GridOpt = None,
-    length: Annotated[Optional[float], typer.Option(help="path length L \\[m] (default: the case's)")] = None,
-    time: Annotated[Optional[float], typer.Option(help="execution time T \\[s] (default: the case's)")] = None,
-    grid: Annotated[Optional[int], typer.Option(help="values per swept variable (default: the paper's)")] = None,
+    length: Annotated[Optional[float], typer.Option(parser=Length, help="path length L [m] (default: the case's)")] = None,
+    time: Annotated[Optional[float], typer.Option(parser=Duration, help="execution time T [s] (default: the case's)")] = None,
+    grid: GridPointsOpt = None,
     samples: SamplesOpt = None,
     law: LawOpt = None,
     space: SpaceOpt = None,
     tei: Annotated[bool, typer.Option(help="also map the Trajectory Energy Index")] = False,
     variant: VariantOpt = None,
     set_: SetOpt = None,
-    out: Annotated[Optional[Path], typer.Option(help="directory for the NetCDF map and PNG figure")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="folder for the NetCDF map and PNG figures")] = None,
 ) -> None:
     """Energy map of a case (the paper's or the card's), any variable overridden: extrema, NetCDF, figure."""
     try:
+        if out is not None:
+            check_output_dir(out, "--out")
         r = _robot(robot, variant, set_)
-        cases = cases_for(robot)
-        if case is not None and case not in cases:
-            raise InputError(f"--case {case!r}: allowed {sorted(cases)} for robot {robot!r}")
-        c = cases[case] if case is not None else _default_case(robot)
-        case = c.name
+        c = _case(robot, case)
         coords = c.grid(grid)
         for name, text in (("d", d), ("phi", phi), ("theta", theta), ("z", z)):
             if text is not None:
                 coords[name] = _parse_grid(name, text)
         check_placement(**coords)
-        task = c.task(samples, law, space)
-        if length is not None or time is not None:
-            law_ = MotionLaw.build(**{**task.law.model_dump(), "T": time if time is not None else task.law.T})
-            task = SegmentTask.build(**{**task.model_dump(), "law": law_, "L": length if length is not None else task.L})
+        task = _case_task(c, samples, law, space, length, time)
         panels = c.panels if c.panels is not None and np.size(coords[c.panels]) > 1 else None
+        n = int(np.prod([np.size(v) for v in coords.values()]))
+        check_memory(n, r.n_joints)
+        with _computing(r, f"computing the map of case {c.name}"), \
+                _progress(n, f"case {c.name}", n * task.n_samples >= PROGRESS_THRESHOLD) as advance:  # fmt: skip
+            ds = energy_map(r, task, **coords, tei=tei, progress=advance)
     except InputError as exc:
         _fail(exc)
-    n = int(np.prod([np.size(v) for v in coords.values()]))
-    with _progress(n * task.n_samples, n, f"case {case}") as advance:
-        ds = energy_map(r, task, **coords, tei=tei, progress=advance)
-    title = f"{r.name} case {case} ({task.law.kind}, {task.space} space): {c.description} [J, m, rad, %]"
-    _print_extrema(title, extrema(ds, panel=panels))
+    what = f"{r.name} case {c.name} ({r.variant or 'default'}; {task.law.kind}, {task.space} space)"
+    _print_extrema(f"{what}: {c.description} [J, m, rad, %]", extrema(ds, panel=panels))
     if tei:
-        _print_extrema(f"{r.name} case {case}: energy and TEI minima", [tei_summary(ds)])
-    console.print(f"{ds.attrs['n_infeasible']} of {ds.attrs['n_points']} placements infeasible (NaN)")
+        _print_extrema(f"{what}: energy and TEI minima [J, kg^0.5, m, rad, %]", [tei_summary(ds)])
+    _say(f"{ds.attrs['n_infeasible']} of {ds.attrs['n_points']} placements infeasible (NaN)")
     if ds.attrs["n_over_limits"]:
-        console.print(f"[yellow]{ds.attrs['n_over_limits']} feasible placements exceed a joint torque or motor "
-                      "current limit (variable within_limits)[/yellow]")  # fmt: skip
+        _say(f"{ds.attrs['n_over_limits']} feasible placements exceed a joint torque or motor current limit "
+             "(variable within_limits)", "yellow")  # fmt: skip
+    note = _limits_note(r)
+    if note:
+        _say(f"torque and current limits: {note}", "dim")
     if out:
-        from .files import save_map
-        from .plots import plot_map, save_figure
+        from .plots import plot_map
 
-        stem = out / f"{r.name}_case{case}"
-        console.print(f"wrote {save_map(ds, stem.with_suffix('.nc'))}")
+        stem = out / f"{r.name}_case{c.name}"
+        _save_map(ds, stem.with_suffix(".nc"))
         for var in ("energy", "TEI") if tei else ("energy",):
             path = stem.with_name(f"{stem.name}_{var}.png") if tei else stem.with_suffix(".png")
-            save_figure(plot_map(ds, var=var, panel=panels), path)
-            console.print(f"wrote {path}")
+            _save_figure(plot_map(ds, var=var, panel=panels), path, dict(ds.attrs))
         if set(ds.energy.dims) == {"d", "theta"}:
             _write_task_figures(r, task, ds, stem)
 
@@ -362,16 +602,16 @@ def map_(
 def _write_task_figures(robot: RobotModel, task: SegmentTask, ds: Any, stem: Path) -> None:
     """Optimal orientation per distance (SCARA paper, Fig. 7) and inertia ellipses
     along the minimum- and maximum-energy tasks (Fig. 9) of a (d, theta) map."""
-    from .plots import plot_inertia_ellipses, plot_optimal_orientations, save_figure
+    from .plots import plot_inertia_ellipses, plot_optimal_orientations
 
-    save_figure(plot_optimal_orientations(ds, robot), stem.with_name(f"{stem.name}_orientations.png"))
+    record = dict(ds.attrs)
+    _save_figure(plot_optimal_orientations(ds, robot), stem.with_name(f"{stem.name}_orientations.png"), record)
     row = extrema(ds)[0]
     where = {
         f"{label} energy": {"d": row[f"d_{k}"], "phi": float(ds.phi), "theta": row[f"theta_{k}"], "z": float(ds.z)}
         for label, k in (("maximum", "max"), ("minimum", "min"))
     }
-    save_figure(plot_inertia_ellipses(robot, task, where), stem.with_name(f"{stem.name}_ellipses.png"))
-    console.print(f"wrote {stem.name}_orientations.png and {stem.name}_ellipses.png")
+    _save_figure(plot_inertia_ellipses(robot, task, where), stem.with_name(f"{stem.name}_ellipses.png"), record)
 
 
 def _comparison_table(rep: Any, table_name: str) -> Table:
@@ -381,8 +621,8 @@ def _comparison_table(rep: Any, table_name: str) -> Table:
     rows = [r for r in rep.rows if r.table == table_name]
     keys = list(rows[0].paper)
     extra = [k for k in rows[0].ours if k not in rows[0].paper]
-    table = Table("map", *keys, *extra, title=f"{rep.paper.key}: Table {table_name}, ours / paper "
-                  f"(variant: {rep.variant}; J, m, rad, %)")  # fmt: skip
+    table = _table(f"{rep.paper.key}: Table {table_name}, ours / paper (variant: {rep.variant}; J, m, rad, %)",
+                   "map", *keys, *extra)  # fmt: skip
     for r in rows:
         cells = []
         for k in keys:
@@ -390,7 +630,7 @@ def _comparison_table(rep: Any, table_name: str) -> Table:
             if k in RELATIVE_KEYS:
                 cell += f" ({100 * r.rel_error(k):+.1f}%)"
             cells.append(cell)
-        table.add_row(r.map, *cells, *(f"{r.ours[k]:.3g}" for k in extra))
+        _row(table, r.map, *cells, *(f"{r.ours[k]:.3g}" for k in extra))
     return table
 
 
@@ -398,17 +638,23 @@ def _comparison_table(rep: Any, table_name: str) -> Table:
 def reproduce(
     paper: Annotated[Optional[str], typer.Argument(help=f"paper key: {', '.join(available_papers())}; all if omitted")] = None,
     variant: Annotated[str, typer.Option(help="'paper' (the reading named in the paper file), 'default', or a variant name")] = "paper",
-    grid: Annotated[Optional[int], typer.Option(help="values per swept variable (default: the paper's)")] = None,
-    samples: Annotated[Optional[int], typer.Option(help="time samples per trajectory (default: the paper case's)")] = None,
-    out: Annotated[Optional[Path], typer.Option(help="directory for tables, NetCDF maps and PNG figures")] = None,
+    grid: GridPointsOpt = None,
+    samples: Annotated[Optional[int], typer.Option(parser=Whole(3, 100_000), help="time samples per trajectory, 3..100000 (default: the paper case's)")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="folder for tables, NetCDF maps and PNG figures")] = None,
     json_file: Annotated[Optional[Path], typer.Option("--json", help="write the comparison as JSON")] = None,
 ) -> None:
     """Recompute a paper's maps and print ours beside the published tables."""
     from . import reproduce as rp
 
-    keys = [paper] if paper else available_papers()
-    reps, defaults = [], {}
     try:
+        if out is not None:
+            check_output_dir(out, "--out")
+        if json_file is not None:
+            check_output_file(json_file, "--json")
+        if paper is not None and paper not in available_papers():
+            raise InputError(f"paper {paper!r}: allowed {available_papers()}")
+        keys = [paper] if paper else available_papers()
+        reps, defaults = [], {}
         for key in keys:
             chosen = None if variant == "default" else variant
             rep = rp.reproduce(key, chosen, grid, samples)
@@ -419,7 +665,8 @@ def reproduce(
         _fail(exc)
     lines = []
     for rep in reps:
-        console.print(f"[bold]{rep.paper.title}[/bold]\nmodel variant used: [bold]{rep.variant}[/bold]")
+        _say(rep.paper.title, "bold")
+        _say(f"model variant used: {rep.variant}", "bold")
         for name in dict.fromkeys(r.table for r in rep.rows):
             console.print(_comparison_table(rep, name))
         lines.append(f"{rep.paper.key} ({rep.variant}): {_mean_errors(rep)}")
@@ -427,7 +674,7 @@ def reproduce(
         if base:
             lines.append(f"{rep.paper.key} (default, physically consistent model): {_mean_errors(base)}")
         lines += [f"  {'PASS' if ok else 'FAIL'}: {text}" for text, ok in rep.claims()]
-    console.print("\n".join(lines))
+    _say("\n".join(lines))
     if json_file:
         _write_json(json_file, rp.to_json(reps, defaults))
     if out:
@@ -454,12 +701,13 @@ def _write_reproduction(out: Path, reps: list[Any], summary: list[str]) -> None:
             stem = out / f"{rep.paper.key}_case{case_name}"
             save_map(ds, stem.with_suffix(".nc"))
             panel = rep.paper.cases[case_name].panels
-            save_figure(plot_map(ds, panel=panel), stem.with_suffix(".png"))
+            attrs = flat(dict(ds.attrs))
+            save_figure(plot_map(ds, panel=panel), stem.with_suffix(".png"), provenance=attrs)
             if "TEI" in ds:
-                save_figure(plot_map(ds, var="TEI", panel=panel), stem.with_name(f"{stem.name}_TEI.png"))
-    record.print("\n".join(summary))
+                save_figure(plot_map(ds, var="TEI", panel=panel), stem.with_name(f"{stem.name}_TEI.png"), provenance=attrs)
+    record.print("\n".join(summary), markup=False)
     (out / "tables.txt").write_text(record.export_text())
-    console.print(f"wrote tables.txt, NetCDF maps and PNG figures to {out}/")
+    _say(f"wrote tables.txt, NetCDF maps and PNG figures to {out}/")
 
 
 def _parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
@@ -476,39 +724,58 @@ def _parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
     return out
 
 
+def _parse_fixed(items: list[str] | None) -> dict[str, float]:
+    allowed = [*PLACEMENT_VARIABLES, *TIMING_VARIABLES]
+    out = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if name not in allowed:
+            raise InputError(f"--fix {item!r}: unknown variable {name!r}; allowed: {allowed}")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise InputError(f"--fix {item!r}: expected NAME=VALUE with a number (SI units)") from None
+    return out
+
+
 def _case_problem(
     robot: str, case: str | None, bounds: list[str] | None, fix: list[str] | None
 ) -> tuple[Any, dict[str, tuple[float, float]], dict[str, float]]:
     """The case (default: the robot paper's first) and its ranges as bounds, overridden."""
-    cases = cases_for(robot)
-    if case is not None and case not in cases:
-        raise InputError(f"--case {case!r}: allowed {sorted(cases)} for robot {robot!r}")
-    c = cases[case] if case else _default_case(robot)
+    c = _case(robot, case)
     b = {k: v for k, v in c.values.items() if isinstance(v, tuple)}
     f = {k: float(v) for k, v in c.values.items() if not isinstance(v, tuple)}
     b |= _parse_bounds(bounds)
-    for item in fix or []:
-        name, _, value = item.partition("=")
-        f[name.strip()] = float(value)
-        b.pop(name.strip(), None)
+    for name, value in _parse_fixed(fix).items():
+        f[name] = value
+        b.pop(name, None)
     for name in b:
         f.pop(name, None)
     return c, b, f
 
 
-BoundsOpt = Annotated[Optional[list[str]], typer.Option("--bounds", help="free variable NAME=LOW:HIGH (d, phi, theta, z, T, accel_fraction)")]
-FixOpt = Annotated[Optional[list[str]], typer.Option("--fix", help="fixed placement variable NAME=VALUE")]
+BoundsOpt = Annotated[Optional[list[str]], typer.Option("--bounds", help="free variable NAME=LOW:HIGH (d [m], phi [rad], theta [rad], z [m], T [s], accel_fraction)")]
+FixOpt = Annotated[Optional[list[str]], typer.Option("--fix", help="fixed variable NAME=VALUE (d [m], phi [rad], theta [rad], z [m], T [s], accel_fraction)")]
 CaseOpt = Annotated[Optional[str], typer.Option(help="paper case whose ranges are the default bounds")]
 
 
 CycleOpt = Annotated[Optional[str], typer.Option("--cycle", help="a built-in cycle (adept) or a cycle TOML file instead of the case's single move")]
-ScaleOpt = Annotated[float, typer.Option("--time-scale", help="multiply every segment time and dwell of the cycle")]
+ScaleOpt = Annotated[float, typer.Option("--time-scale", parser=Real(0.0, 1e3, "", open_low=True), help="multiply every segment time and dwell of the cycle, in (0, 1000]")]
 
 
-def _load_cycle(spec: str, scale: float) -> Any:
+def _load_cycle(spec: str, scale: float, law: str | None = None, space: str | None = None) -> Any:
+    """A cycle from an existing file path, else by built-in name; law/space applied to every move."""
     from .cycles import CycleTask
 
-    cycle = CycleTask.from_toml(spec) if spec.endswith(".toml") else CycleTask.builtin(spec)
+    path = Path(spec)
+    if path.is_dir():
+        raise InputError(f"cycle {spec}: is a folder, expected a cycle TOML file")
+    if path.exists() or spec.endswith(".toml"):
+        cycle = CycleTask.from_toml(path)
+    else:
+        cycle = CycleTask.builtin(spec)
+    cycle = cycle.with_motion(law, space) if (law, space) != (None, None) else cycle
     return cycle.scaled(scale) if scale != 1.0 else cycle
 
 
@@ -516,49 +783,57 @@ def _load_cycle(spec: str, scale: float) -> Any:
 def cycle(
     robot: RobotArg,
     task: Annotated[str, typer.Option("--task", help="built-in cycle name (adept) or a cycle TOML file")] = "adept",
-    d: Annotated[float, typer.Option(help="distance of the cycle frame from the axis [m]")] = 0.2,
-    phi: Annotated[float, typer.Option(help="angle of the frame origin from the x axis [rad]")] = 0.0,
-    theta: Annotated[float, typer.Option(help="orientation of the cycle's x axis from the segment d [rad]")] = 0.0,
-    z: Annotated[Optional[float], typer.Option(help="height of the frame [m] (default: the robot paper's)")] = None,
+    d: Annotated[float, typer.Option(parser=Distance, help="distance of the cycle frame from the axis [m]")] = 0.2,
+    phi: Annotated[float, typer.Option(parser=ANGLE, help="angle of the frame origin from the x axis [rad]")] = 0.0,
+    theta: Annotated[float, typer.Option(parser=ANGLE, help="orientation of the cycle's x axis from the segment d [rad]")] = 0.0,
+    z: Annotated[Optional[float], typer.Option(parser=Height, help="height of the frame [m] (default: the robot paper's)")] = None,
     time_scale: ScaleOpt = 1.0,
+    law: Annotated[Optional[str], typer.Option("--law", parser=OneOf(*LAWS), help="motion law of every move (default: the cycle file's)")] = None,
+    space: Annotated[Optional[str], typer.Option("--space", parser=OneOf(*SPACES), help="planning space of every move (default: the cycle file's)")] = None,
     variant: VariantOpt = None,
     set_: SetOpt = None,
-    json_file: Annotated[Optional[Path], typer.Option("--json", help="write the energies as JSON")] = None,
+    json_file: Annotated[Optional[Path], typer.Option("--json", help="write the energies and provenance as JSON")] = None,
 ) -> None:
     """Energy of a multi-segment cycle (e.g. the Adept cycle), move by move."""
     from .cycles import cycle_energy
 
     try:
+        if json_file is not None:
+            check_output_file(json_file, "--json")
         r = _robot(robot, variant, set_)
-        cyc = _load_cycle(task, time_scale)
+        cyc = _load_cycle(task, time_scale, law, space)
         zz = z if z is not None else float(np.mean(_default_case(robot).grid()["z"]))
-        ce = cycle_energy(r, cyc, d, phi, theta, zz)
+        with _computing(r, f"computing cycle {cyc.name}"):
+            ce = cycle_energy(r, cyc, d, phi, theta, zz)
     except InputError as exc:
         _fail(exc)
     mode = r.regeneration
-    table = Table("step", "time [s]", "energy [J]", "E_c [J]", "dumped [J]",
-                  title=f"{robot}: cycle {cyc.name!r} at d={d} m, phi={phi} rad, theta={theta} rad, z={zz} m")  # fmt: skip
+    table = _table(f"{robot} ({r.variant or 'default'}): cycle {cyc.name!r} at d = {d:g} m, phi = {phi:g} rad, "
+                   f"theta = {theta:g} rad, z = {zz:g} m",
+                   "step", "law, space", "time [s]", "energy [J]", "E_c [J]", "dumped [J]")  # fmt: skip
     rows = []
     for k, wp in enumerate(cyc.waypoints):
         if ce.dwells[k] is not None:
-            rows.append((f"dwell at waypoint {k}", wp.dwell, ce.dwells[k]))
+            rows.append((f"dwell at waypoint {k}", "at rest", wp.dwell, ce.dwells[k]))
         if k < len(ce.moves):
-            rows.append((f"move {k} -> {k + 1}", cyc.moves[k].law.T, ce.moves[k]))
-    for name, T, e in rows:
-        table.add_row(name, f"{T:.3g}", f"{float(e.drawn(mode)[0]):.4g}", f"{float(e.E_c.sum()):.4g}",
-                      f"{float(e.dumped(mode)[0]):.4g}")  # fmt: skip
+            seg = cyc.moves[k]
+            rows.append((f"move {k} -> {k + 1}", f"{seg.law.kind}, {seg.space}", seg.law.T, ce.moves[k]))
+    for name, how, T, e in rows:
+        _row(table, name, how, f"{T:.3g}", f"{float(e.drawn(mode)[0]):.4g}", f"{float(e.E_c.sum()):.4g}",
+             f"{float(e.dumped(mode)[0]):.4g}")  # fmt: skip
     total = ce.total
-    table.add_row("cycle", f"{cyc.duration():.3g}", f"{float(total.drawn(mode)[0]):.4g}",
-                  f"{float(total.E_c.sum()):.4g}", f"{float(total.dumped(mode)[0]):.4g}", style="bold")  # fmt: skip
+    _row(table, "cycle", "", f"{cyc.duration():.3g}", f"{float(total.drawn(mode)[0]):.4g}",
+         f"{float(total.E_c.sum()):.4g}", f"{float(total.dumped(mode)[0]):.4g}", style="bold")  # fmt: skip
     console.print(table)
     if not bool(total.feasible[0]):
-        console.print("[yellow]some move is unreachable or singular: NaN[/yellow]")
+        _say("some move is unreachable or singular: NaN", "yellow")
     if json_file:
+        placement = {"d": d, "phi": phi, "theta": theta, "z": zz}
         _write_json(json_file, {
-            "robot": robot, "cycle": cyc.model_dump(), "placement": {"d": d, "phi": phi, "theta": theta, "z": zz},
-            "regeneration": mode, "energy": float(total.drawn(mode)[0]), "cycle_time": cyc.duration(),
-            "steps": [{"step": name, "time": T, "energy": float(e.drawn(mode)[0]),
-                       "breakdown": {k: float(v[0]) for k, v in e.breakdown_of(mode).items()}} for name, T, e in rows],
+            **_record(r, cyc, placement=placement), "regeneration": mode,
+            "energy": float(total.drawn(mode)[0]), "cycle_time": cyc.duration(),
+            "steps": [{"step": name, "motion": how, "time": T, "energy": float(e.drawn(mode)[0]),
+                       "breakdown": {k: float(v[0]) for k, v in e.breakdown_of(mode).items()}} for name, how, T, e in rows],
         })  # fmt: skip
 
 
@@ -568,10 +843,10 @@ def optimize(
     case: CaseOpt = None,
     bounds: BoundsOpt = None,
     fix: FixOpt = None,
-    objective: Annotated[str, typer.Option(help="energy, or tei (search on the TEI, polish on energy)")] = "energy",
-    measure: Annotated[str, typer.Option(help="energy (the robot's regeneration mode), E_c, E_e or E_bus")] = "energy",
-    seed: Annotated[int, typer.Option(help="random seed (same seed, same answer)")] = 0,
-    tolerance: Annotated[float, typer.Option(help="near-optimal band above the optimum, relative")] = 0.02,
+    objective: Annotated[str, typer.Option(parser=OneOf(*OBJECTIVES), help="energy, or tei (search on the TEI, polish on energy)")] = "energy",
+    measure: Annotated[str, typer.Option(parser=OneOf(*MEASURES), help="energy (the robot's regeneration mode), E_c, E_e or E_bus")] = "energy",
+    seed: SeedOpt = 0,
+    tolerance: Annotated[float, typer.Option(parser=Real(0.0, 1.0, "(relative)", open_low=True), help="near-optimal band above the optimum, relative, in (0, 1]")] = 0.02,
     cycle_task: CycleOpt = None,
     time_scale: ScaleOpt = 1.0,
     law: LawOpt = None,
@@ -579,50 +854,61 @@ def optimize(
     samples: SamplesOpt = None,
     variant: VariantOpt = None,
     set_: SetOpt = None,
-    json_file: Annotated[Optional[Path], typer.Option("--json", help="write the optimum as JSON")] = None,
+    json_file: Annotated[Optional[Path], typer.Option("--json", help="write the optimum, its task and provenance as JSON")] = None,
     plot: Annotated[Optional[Path], typer.Option(help="write a map around the optimum with the near-optimal region")] = None,
 ) -> None:
     """Minimum-energy placement of a task over continuous bounds (differential evolution + polish)."""
     from time import perf_counter
 
-    from .optimize import optimize_placement
+    from .optimize import optimize_placement, task_with_timing
 
     try:
+        for path, option, figure in ((json_file, "--json", False), (plot, "--plot", True)):
+            if path is not None:
+                check_output_file(path, option, figure)
         r = _robot(robot, variant, set_)
         c, b, f = _case_problem(robot, case, bounds, fix)
-        task = _load_cycle(cycle_task, time_scale) if cycle_task else c.task(samples, law, space)
+        free = [k for k in b if k in PLACEMENT_VARIABLES]
+        if plot is not None and len(free) < 2:
+            raise InputError(f"--plot: the map around the optimum needs two free placement variables; free: {free}")
+        task = _load_cycle(cycle_task, time_scale, law, space) if cycle_task else c.task(samples, law, space)
         t0 = perf_counter()
-        res = optimize_placement(r, task, b, f, objective=objective, measure=measure, seed=seed, tolerance=tolerance)  # type: ignore[arg-type]
+        with _computing(r, "optimising"), _progress(1, "generations") as advance:
+            res = optimize_placement(r, task, b, f, objective=objective, measure=measure, seed=seed,  # type: ignore[arg-type]
+                                     tolerance=tolerance, progress=lambda k, n: advance(1, n))  # fmt: skip
         wall = perf_counter() - t0
     except InputError as exc:
         _fail(exc)
     e = run_placement(r, task, res.optimum)
     what = f"cycle {task.name}" if cycle_task else f"{task.law.kind}, {task.space} space"
-    table = Table("quantity", "value", title=f"{robot}: minimum-{res.measure} placement ({what})")
+    held = ", ".join(f"{k} = {v:g}" for k, v in f.items() if k not in b) or "none"
+    table = _table(f"{robot} ({r.variant or 'default'}): minimum-{res.measure} placement ({what}); held: {held}",
+                   "quantity", "value")  # fmt: skip
     for k, v in res.optimum.items():
-        table.add_row(k, f"{v:.5g}")
-    table.add_row(res.measure, f"{res.energy:.5g} J")
+        _row(table, k, f"{v:.5g}")
+    _row(table, res.measure, f"{res.energy:.5g} J")
     for k, v in e.breakdown_of(r.regeneration).items():
-        table.add_row(f"  {k}", f"{float(v[0]):.4g} J")
-    table.add_row("evaluations", str(res.evaluations))
-    table.add_row("wall time", f"{wall:.2f} s")
-    table.add_row(f"near-optimal (within {100 * res.tolerance:g} %)", f"{len(res.near_optimal)} evaluated placements")
+        _row(table, f"  {k}", f"{float(v[0]):.4g} J")
+    _row(table, "evaluations", str(res.evaluations))
+    _row(table, "wall time", f"{wall:.2f} s")
+    _row(table, f"near-optimal (within {100 * res.tolerance:g} %)", f"{len(res.near_optimal)} evaluated placements")
     for k, (lo, hi) in res.region.items():
-        table.add_row(f"  {k} range", f"{lo:.4g} .. {hi:.4g}")
+        _row(table, f"  {k} range", f"{lo:.4g} .. {hi:.4g}")
     console.print(table)
+    best = task_with_timing(task, res.optimum.get("T"), res.optimum.get("accel_fraction"))
+    record = _record(r, best, placement={k: res.optimum[k] for k in PLACEMENT_VARIABLES})
     if json_file:
         _write_json(json_file, {
-            "robot": robot, "variant": variant or "default", "optimum": res.optimum, "energy": res.energy,
+            **record, "optimum": res.optimum, "energy": res.energy,
             "measure": res.measure, "objective": res.objective, "evaluations": res.evaluations,
-            "wall_time": wall, "seed": res.seed, "tolerance": res.tolerance,
+            "wall_time": wall, "seed": res.seed, "tolerance": res.tolerance, "bounds": res.bounds, "fixed": f,
             "breakdown": {k: float(v[0]) for k, v in e.breakdown_of(r.regeneration).items()},
             "region": res.region, "near_optimal": res.near_optimal,
         })  # fmt: skip
     if plot:
-        from .plots import plot_optimum, save_figure
+        from .plots import plot_optimum
 
-        save_figure(plot_optimum(r, task, res), plot)
-        console.print(f"wrote {plot}")
+        _save_figure(plot_optimum(r, task, res), plot, record)
 
 
 def run_placement(robot: RobotModel, task: Any, where: dict[str, float]) -> Any:
@@ -640,40 +926,47 @@ def pareto(
     case: CaseOpt = None,
     bounds: BoundsOpt = None,
     fix: FixOpt = None,
-    t_max: Annotated[Optional[float], typer.Option(help="longest execution time [s] (default: 4 x the paper's)")] = None,
-    points: Annotated[int, typer.Option(help="number of execution times")] = 7,
+    t_max: Annotated[Optional[float], typer.Option(parser=Duration, help="longest execution time [s], > the case's T (default: 4 x the paper's)")] = None,
+    points: Annotated[int, typer.Option(parser=Whole(1, 1000), help="number of execution times, 1..1000")] = 7,
     free_accel: Annotated[bool, typer.Option(help="optimise t1/T = t3/T too (trapezoidal law)")] = True,
-    seed: Annotated[int, typer.Option(help="random seed")] = 0,
+    seed: SeedOpt = 0,
     law: LawOpt = None,
     space: SpaceOpt = None,
     samples: SamplesOpt = None,
     variant: VariantOpt = None,
     set_: SetOpt = None,
-    out: Annotated[Optional[Path], typer.Option(help="directory for the table, NetCDF and plot")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="folder for the table, NetCDF and plot")] = None,
 ) -> None:
     """Minimum energy against execution time (Pareto front), with the optimal acceleration fraction."""
     from .optimize import pareto_front
 
     try:
+        if out is not None:
+            check_output_dir(out, "--out")
         r = _robot(robot, variant, set_)
         c, b, f = _case_problem(robot, case, bounds, fix)
         task = c.task(samples, law, space)
         T0 = task.law.T
-        Ts = np.linspace(T0, t_max or 4 * T0, points)
-        ds = pareto_front(r, task, b, f, Ts, free_accel=free_accel, seed=seed)
+        if t_max is not None and t_max < T0:
+            raise InputError(f"--t-max {t_max:g}: must be >= the case's execution time T = {T0:g} s")
+        Ts = np.linspace(T0, t_max if t_max is not None else 4 * T0, points)
+        with _computing(r, "Pareto front"), _progress(points, "execution times") as advance:
+            ds = pareto_front(r, task, b, f, Ts, free_accel=free_accel, seed=seed, progress=lambda k, n: advance(1))
     except InputError as exc:
         _fail(exc)
     df = ds.to_dataframe().reset_index()
-    table = Table(*df.columns, title=f"{robot}: minimum energy against execution time ({task.law.kind})")
+    table = _table(f"{robot} ({r.variant or 'default'}): minimum energy against execution time "
+                   f"({task.law.kind}, {task.space} space, L = {task.L:g} m) [s, m, rad, -, J]", *df.columns)  # fmt: skip
     for row in df.itertuples(index=False):
-        table.add_row(*(f"{v:.4g}" for v in row))
+        _row(table, *(f"{v:.4g}" for v in row))
     console.print(table)
     if out:
-        from .files import save_map
-        from .plots import plot_pareto, save_figure
+        from .plots import plot_pareto
 
         out.mkdir(parents=True, exist_ok=True)
-        save_map(ds, out / f"{r.name}_pareto.nc")
-        (out / f"{r.name}_pareto.csv").write_text(df.to_csv(index=False))
-        save_figure(plot_pareto(ds), out / f"{r.name}_pareto.png")
-        console.print(f"wrote {r.name}_pareto.nc, .csv and .png to {out}/")
+        _save_map(ds, out / f"{r.name}_pareto.nc")
+        record = _record(r, task, bounds=b, fixed=f, free_accel=free_accel, seed=seed)
+        path = out / f"{r.name}_pareto.csv"
+        path.write_text("\n".join(comment_lines(record)) + "\n" + df.to_csv(index=False))
+        _say(f"wrote {path}")
+        _save_figure(plot_pareto(ds), out / f"{r.name}_pareto.png", record)

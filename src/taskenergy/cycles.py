@@ -75,10 +75,14 @@ class CycleTask(ValidatedModel):
     def from_toml(cls, path: str | Path) -> CycleTask:
         """Read a cycle from a TOML file (see ``data/cycles/adept.toml``)."""
         try:
-            raw = tomllib.loads(Path(path).read_text())
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise InputError(f"cycle file {path}: {exc}") from None
-        return cls.build(**raw)
+            raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except UnicodeDecodeError:
+            raise InputError(f"cycle file {path}: not a UTF-8 text file (a cycle is a TOML file)") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"cycle file {path}: not valid TOML ({exc})") from None
+        except OSError as exc:
+            raise InputError(f"cycle file {path}: {exc.strerror or exc}") from None
+        return cls(**raw)
 
     @classmethod
     def builtin(cls, name: str) -> CycleTask:
@@ -96,6 +100,16 @@ class CycleTask(ValidatedModel):
         segs = [s.model_copy(update={"law": s.law.model_copy(update={"T": s.law.T * factor})}) for s in self.segments]
         wps = [w.model_copy(update={"dwell": w.dwell * factor}) for w in self.waypoints]
         return self.model_copy(update={"segments": segs, "waypoints": wps})
+
+    def with_motion(self, law: str | None = None, space: str | None = None) -> CycleTask:
+        """The same cycle with every segment's law kind and/or planning space replaced
+        (times and acceleration fractions kept); None keeps the cycle's own."""
+        segs = [
+            Segment(law=s.law.model_dump() | ({"kind": law} if law is not None else {}),
+                    space=space if space is not None else s.space)
+            for s in self.segments
+        ]  # fmt: skip
+        return self.model_copy(update={"segments": segs})
 
     @property
     def moves(self) -> list[Segment]:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import types
+import typing
 from typing import Any, ClassVar, Self
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
 
 class InputError(ValueError):
@@ -12,31 +14,60 @@ class InputError(ValueError):
 
 
 def describe_validation_error(exc: ValidationError, where: str) -> InputError:
-    """Turn a pydantic ``ValidationError`` into one readable ``InputError``.
+    """Turn a pydantic ``ValidationError`` into one readable, one-line ``InputError``.
 
-    Each line names the field (``where.field``), the value given and the rule
-    it broke, e.g. ``par4.r_u = -1.0: Input should be greater than 0``.
+    Each part names the field (``where.field``), the value given and the rule
+    it broke, e.g. ``par4.r_u = -1.0: Input should be greater than 0``; several
+    parts are joined by "; ".
     """
-    lines = []
+    parts = []
     for err in exc.errors():
         field = ".".join(str(p) for p in err["loc"]) or "(root)"
         value = err.get("input", "missing")
-        lines.append(f"{where}.{field} = {value!r}: {err['msg']}")
-    return InputError("invalid input:\n  " + "\n  ".join(lines))
+        parts.append(f"{where}.{field} = {value!r}: {err['msg']}")
+    return InputError("; ".join(parts))
 
 
-class ValidatedModel(BaseModel):
-    """A frozen input model whose :meth:`build` raises :class:`InputError` naming the field."""
+def _admits_bool(annotation: Any) -> bool:
+    """Whether a field annotation accepts a bool (``bool``, ``Any`` or a union with either)."""
+    if annotation is bool or annotation is Any:
+        return True
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType, typing.Annotated):
+        return any(_admits_bool(a) for a in typing.get_args(annotation))
+    return False
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+
+class StrictInput(BaseModel):
+    """Frozen input model: no unknown fields, no NaN or infinity, no bool where a number belongs.
+
+    Pydantic's lax mode would read ``True`` as 1 for a mass; here that is an error.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_for_numbers(cls, value: Any, info: ValidationInfo) -> Any:
+        items = value if isinstance(value, (list, tuple)) else (value,)
+        field = cls.model_fields[info.field_name] if info.field_name else None
+        if field is not None and any(isinstance(v, bool) for v in items) and not _admits_bool(field.annotation):
+            raise ValueError("a boolean is not a number here")
+        return value
+
+
+class ValidatedModel(StrictInput):
+    """A :class:`StrictInput` whose constructor raises :class:`InputError` naming the field."""
 
     #: Prefix of the field names in error messages, e.g. "task".
     input_name: ClassVar[str] = "input"
 
+    def __init__(self, **values: Any) -> None:
+        try:
+            super().__init__(**values)
+        except ValidationError as exc:
+            raise describe_validation_error(exc, self.input_name) from None
+
     @classmethod
     def build(cls, **values: Any) -> Self:
-        """Validated constructor that raises an ``InputError`` naming the field."""
-        try:
-            return cls(**values)
-        except ValidationError as exc:
-            raise describe_validation_error(exc, cls.input_name) from None
+        """The validated constructor (same as ``cls(**values)``), for call sites that read better so."""
+        return cls(**values)

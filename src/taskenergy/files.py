@@ -1,10 +1,46 @@
-"""Saving and loading maps as NetCDF files (portable, self-describing, with units)."""
+"""Output files: checked before any computation; maps saved and loaded as NetCDF
+(portable, self-describing, with units)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import xarray as xr
+
+from .errors import InputError
+
+
+def check_output_dir(path: Path, option: str) -> None:
+    """Raise ``InputError`` unless ``path`` is a folder, or can be made one, that is writable."""
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {path}: is a file, expected a folder")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"{option} {path}: {parent} is a file, so the folder cannot be made")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {path}: {parent} is not writable")
+
+
+def figure_formats() -> list[str]:
+    """File suffixes matplotlib writes figures to (png, pdf, svg, ...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return sorted(FigureCanvasBase.get_supported_filetypes())
+
+
+def check_output_file(path: Path, option: str, figure: bool = False) -> None:
+    """Raise ``InputError`` unless ``path`` can be written: not a folder, its folder
+    writable or makeable, and (``figure``) a suffix matplotlib writes."""
+    if path.is_dir():
+        raise InputError(f"{option} {path}: is a folder, expected a file name")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise InputError(f"{option} {path}: the file is not writable")
+    check_output_dir(path.parent, option)
+    if figure and path.suffix and path.suffix[1:].lower() not in figure_formats():
+        raise InputError(f"{option} {path}: unknown figure format {path.suffix!r}; allowed: {', '.join(figure_formats())}")
 
 
 def save_map(ds: xr.Dataset, path: str | Path) -> Path:

@@ -10,6 +10,7 @@ placement, and reports the set of near-optimal placements it evaluated.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -20,6 +21,7 @@ from scipy.optimize import differential_evolution, minimize
 from .errors import InputError
 from .indexes import trajectory_energy_index
 from .motion import MotionLaw
+from .provenance import map_attrs
 from .cycles import task_energy
 from .robots.base import RobotModel
 from .tasks import PLACEMENT_VARIABLES, SegmentTask
@@ -136,6 +138,22 @@ class OptimumResult:
     bounds: dict[str, tuple[float, float]]
 
 
+#: Objectives and measures :func:`optimize_placement` accepts.
+OBJECTIVES = ("energy", "tei")
+MEASURES = ("energy", "E_c", "E_e", "E_bus")
+
+
+def check_fixed(fixed: dict[str, float]) -> None:
+    """Raise ``InputError`` naming a fixed variable that is unknown, not finite or out of range."""
+    allowed = {**PLACEMENT_VARIABLES, **TIMING_VARIABLES}
+    for name, value in fixed.items():
+        if name not in allowed:
+            raise InputError(f"fixed.{name}: unknown variable; allowed: {sorted(allowed)}")
+        unit, a, b = allowed[name]
+        if not (np.isfinite(value) and a <= value <= b):
+            raise InputError(f"fixed.{name} = {value}: need a finite value in [{a}, {b}] {unit}")
+
+
 def check_bounds(bounds: dict[str, tuple[float, float]]) -> None:
     """Raise ``InputError`` naming a variable whose bounds are unknown or empty."""
     allowed = {**PLACEMENT_VARIABLES, **TIMING_VARIABLES}
@@ -159,6 +177,7 @@ def optimize_placement(
     tolerance: float = 0.02,
     popsize: int = 10,
     maxiter: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> OptimumResult:
     """Minimise the energy of ``task`` over the variables in ``bounds``.
 
@@ -175,10 +194,25 @@ def optimize_placement(
     tolerance : relative band above the optimum that counts as near-optimal.
     popsize, maxiter : differential-evolution population factor and generations
         (default 30 generations per free variable).
+    progress : called as progress(generation, maxiter) after each generation.
     """
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective = {objective!r}: allowed {list(OBJECTIVES)}")
+    if measure not in MEASURES:
+        raise InputError(f"measure = {measure!r}: allowed {list(MEASURES)}")
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance = {tolerance}: must be a finite number > 0 (relative)")
     check_bounds(bounds)
     names = list(bounds)
     fixed = dict(fixed or {})
+    check_fixed(fixed)
+    generations = maxiter or 30 * len(names)
+    done = iter(range(1, generations + 1))
+
+    def generation(intermediate_result: object) -> None:
+        if progress is not None:
+            progress(next(done, generations), generations)
+
     missing = [k for k in PLACEMENT_VARIABLES if k not in bounds and k not in fixed]
     if missing:
         raise InputError(f"placement variables {missing} need a bound or a fixed value")
@@ -186,8 +220,8 @@ def optimize_placement(
     hi = np.array([bounds[k][1] for k in names])
     ev = Evaluator(robot, task, names, fixed, measure, objective)
     de = differential_evolution(
-        ev.penalised, list(zip(lo, hi)), seed=seed, popsize=popsize, maxiter=maxiter or 30 * len(names),
-        vectorized=True, updating="deferred", polish=False, tol=1e-6, init="sobol",
+        ev.penalised, list(zip(lo, hi)), seed=seed, popsize=popsize, maxiter=generations,
+        callback=generation, vectorized=True, updating="deferred", polish=False, tol=1e-6, init="sobol",
         strategy="randtobest1bin",
     )  # fmt: skip
     x0 = de.x
@@ -233,6 +267,7 @@ def pareto_front(
     free_accel: bool = True,
     accel_bounds: tuple[float, float] = (0.05, 0.5),
     seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
     **kwargs: object,
 ) -> xr.Dataset:
     """Minimum energy against execution time: one placement optimisation per T.
@@ -241,9 +276,14 @@ def pareto_front(
     is optimised too; the paper's t1 = t3 = T/3 is optimal only for constant
     inertia.  Returns a Dataset over ``T`` [s] with the minimum ``energy`` [J],
     the optimal placement and ``accel_fraction``, and the evaluations used.
+    ``progress(k, n)`` is called after the k-th of n execution times.
     """
+    T_values = np.asarray(T_values, dtype=float)
+    lo, hi = TIMING_VARIABLES["T"][1:]
+    if T_values.size == 0 or not np.all(np.isfinite(T_values) & (T_values >= lo) & (T_values <= hi)):
+        raise InputError(f"execution times {T_values.tolist()}: need at least one, each finite in [{lo}, {hi}] s")
     rows = []
-    for T in np.asarray(T_values, dtype=float):
+    for k, T in enumerate(T_values):
         law = task.law.model_copy(update={"T": float(T)})
         b = dict(bounds)
         if free_accel and law.kind == "trapezoidal":
@@ -251,10 +291,12 @@ def pareto_front(
         res = optimize_placement(robot, task.model_copy(update={"law": law}), b, fixed, seed=seed, **kwargs)
         frac = res.optimum.get("accel_fraction", law.accel_fraction)
         rows.append({**res.optimum, "accel_fraction": frac, "energy": res.energy, "evaluations": res.evaluations})
+        if progress:
+            progress(k + 1, T_values.size)
     keys = [k for k in (*PLACEMENT_VARIABLES, "accel_fraction") if k in rows[0]]
     units = {**{k: v[0] for k, v in PLACEMENT_VARIABLES.items()}, "accel_fraction": "-"}
     data = {k: ("T", np.array([r[k] for r in rows]), {"units": units[k]}) for k in keys}
     data["energy"] = ("T", np.array([r["energy"] for r in rows]), {"units": "J", "long_name": "minimum energy"})
     data["evaluations"] = ("T", np.array([r["evaluations"] for r in rows]))
     return xr.Dataset(data, coords={"T": ("T", np.asarray(T_values, float), {"units": "s"})},
-                      attrs={"robot": robot.name, "law": task.law.kind, "space": task.space, "L": task.L})  # fmt: skip
+                      attrs=map_attrs(robot, task) | {"free_accel": int(free_accel), "seed": seed})  # fmt: skip

@@ -8,8 +8,10 @@ the result arrays plus one chunk whatever the grid size.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -18,8 +20,9 @@ from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS
 from .errors import InputError
 from .robots.base import RobotModel, within_limits
 from .indexes import LeiForm, trajectory_energy_index
-from .cycles import CycleTask, task_energy
+from .cycles import task_energy
 from .pipeline import hold_energy, run_pipeline
+from .provenance import map_attrs
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 
 #: Order of the map dimensions when several placement variables vary.
@@ -121,6 +124,38 @@ def evaluate_placements(
     return out
 
 
+def result_bytes(n: int, n_joints: int, n_terms: int = 0) -> int:
+    """Bytes of the result arrays of a map of ``n`` placements: 9 per-placement
+    float64 variables, 2 per motor and ``n_terms`` breakdown terms, twice (the
+    Dataset and a NetCDF write may each hold a copy)."""
+    return 2 * 8 * n * (9 + 2 * n_joints + n_terms)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to new allocations (Linux MemAvailable, else the
+    physical memory), or None where neither is known."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(n: int, n_joints: int, n_terms: int = 0) -> None:
+    """Refuse, before computing, a map whose result arrays would not fit in memory."""
+    need, have = result_bytes(n, n_joints, n_terms), available_memory()
+    if have is not None and need > have:
+        raise InputError(
+            f"grid of {n:,} placements: its results need {need / 2**30:.3g} GiB, "
+            f"this machine has {have / 2**30:.3g} GiB available; use a coarser grid"
+        )
+
+
 @dataclass(frozen=True)
 class Grid:
     """A grid of placements: the varying dimensions (in :data:`DIM_ORDER`) and all values."""
@@ -165,27 +200,6 @@ class Grid:
         return out
 
 
-def _task_attrs(robot: RobotModel, task: SegmentTask | CycleTask) -> dict[str, object]:
-    if isinstance(task, CycleTask):
-        return {"robot": robot.name, "variant": robot.variant or "default",
-                "regeneration": robot.regeneration, "cycle": task.name,
-                "cycle_time": task.duration(), "n_samples": task.n_samples}  # fmt: skip
-    law = task.law
-    return {
-        "robot": robot.name,
-        "variant": robot.variant or "default",
-        "regeneration": robot.regeneration,
-        "L": task.L,
-        "T": law.T,
-        "t1": law.accel_fraction * law.T,
-        "t3": law.decel_fraction * law.T,
-        "law": law.kind,
-        "space": task.space,
-        "reverse": int(task.reverse),
-        "n_samples": task.n_samples,
-    }
-
-
 def energy_map(
     robot: RobotModel,
     task: SegmentTask,
@@ -217,6 +231,7 @@ def energy_map(
     """
     grid = Grid.build(d=d, phi=phi, theta=theta, z=z)
     dims, shape, n = grid.dims, grid.shape, grid.size
+    check_memory(n, robot.n_joints, len(BREAKDOWN_TERMS) if breakdown else 0)
     res = evaluate_placements(
         robot, task, grid.placement, n, energy=energy, breakdown=breakdown, tei=tei, lei=lei,
         chunk=chunk, progress=progress,
@@ -248,7 +263,7 @@ def energy_map(
                              {"long_name": "peak joint torques and motor currents within the robot's limits"})  # fmt: skip
     coords = grid.coords()
     coords["motor"] = ("motor", list(robot.joint_names))
-    attrs = _task_attrs(robot, task) | {
+    attrs = map_attrs(robot, task) | {
         "n_points": n, "n_infeasible": int(n - res.feasible.sum()),
         "n_over_limits": int((res.feasible & ~res.within_limits).sum()),
     }  # fmt: skip

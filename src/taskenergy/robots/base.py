@@ -20,29 +20,39 @@ from importlib import resources
 from typing import Any, ClassVar, Literal, Self, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, PositiveFloat, ValidationError
 
 from .._jit import kernel
 from ..drives import DriveArrays
-from ..errors import InputError, describe_validation_error
+from ..errors import InputError, StrictInput, describe_validation_error
 
 Regeneration = Literal["none", "per_axis", "shared_bus"]
 
 
-class Parameters(BaseModel):
-    """Base of every robot's parameter set: frozen, no unknown fields.
+#: A per-joint limit: one value for every joint, one per joint, or None (not given).
+Limit = PositiveFloat | tuple[PositiveFloat, ...] | None
+
+
+class Parameters(StrictInput):
+    """Base of every robot's parameter set: frozen, no unknown fields, finite numbers.
 
     Each field carries ``json_schema_extra={"symbol": ..., "unit": ...}`` with
     the paper's symbol and SI unit, used by ``taskenergy show``.
     """
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     regeneration: Regeneration = Field(
         "none",
         description="braking energy: none (dumped), per_axis (each drive regenerates), "
         "shared_bus (motor powers summed on one DC bus)",
     )
+    tau_max: Limit = Field(
+        None, description="joint torque limit, per joint or one for all (not given: unchecked)",
+        json_schema_extra={"symbol": "tau_max", "unit": "N m (N prismatic)"},
+    )  # fmt: skip
+    i_max: Limit = Field(
+        None, description="peak motor current, per motor or one for all (not given: unchecked)",
+        json_schema_extra={"symbol": "i_max", "unit": "A"},
+    )  # fmt: skip
 
     def table(self) -> list[dict[str, Any]]:
         """Every parameter as ``{name, symbol, value, unit, description}``."""
@@ -280,6 +290,16 @@ def within_limits(robot: RobotModel, peak_torque: np.ndarray, peak_current: np.n
     return ok
 
 
+def per_joint_limit(value: float | tuple[float, ...] | None, joints: tuple[str, ...], name: str) -> np.ndarray | None:
+    """A limit as (n_joints,) array: one value broadcast, one per joint checked, None kept."""
+    if value is None:
+        return None
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (len(joints),)) if np.ndim(value) == 0 else np.asarray(value, dtype=float)
+    if arr.shape != (len(joints),):
+        raise InputError(f"{name}: {arr.size} values, expected 1 or {len(joints)} (joints {', '.join(joints)})")
+    return arr
+
+
 class RobotModel(ABC):
     """A robot: kinematics, dynamics and drives behind one small interface.
 
@@ -297,6 +317,7 @@ class RobotModel(ABC):
         self.file = ModelFile.load(self.name)
         self.variant = variant
         self.params = build_parameters(self.parameters_class, self.file, variant, overrides)
+        self.limits()  # a wrong number of per-joint limits is an input error now, not later
 
     @property
     def n_joints(self) -> int:
@@ -322,10 +343,12 @@ class RobotModel(ABC):
 
     def with_overrides(self, **overrides: Any) -> Self:
         """A copy of this robot with some parameters changed (what-if studies)."""
-        merged = {**self._overrides(), **overrides}
+        merged = {**self.overrides, **overrides}
         return type(self)(self.variant, merged)
 
-    def _overrides(self) -> dict[str, Any]:
+    @property
+    def overrides(self) -> dict[str, Any]:
+        """Every parameter that differs from the parameter file with its variant."""
         base = build_parameters(self.parameters_class, self.file, self.variant)
         return {
             k: v for k, v in self.params.model_dump().items() if getattr(base, k) != v
@@ -403,10 +426,12 @@ class RobotModel(ABC):
     def limits(self) -> dict[str, np.ndarray | None]:
         """Joint torque [N m] and motor current [A] limits, each (n_joints,) or None (not given).
 
-        A trajectory whose peak |tau| or |i| exceeds them is flagged, not masked: see
-        :func:`within_limits`.
+        The parameters ``tau_max`` and ``i_max`` (the papers give neither; a user
+        sets them with ``--set``).  A trajectory whose peak |tau| or |i| exceeds
+        them is flagged, not masked: see :func:`within_limits`.
         """
-        return {"tau_max": None, "i_max": None}
+        return {key: per_joint_limit(getattr(self.params, key), self.joint_names, f"{self.name}.{key}")
+                for key in ("tau_max", "i_max")}  # fmt: skip
 
     @abstractmethod
     def potential_energy(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -1,0 +1,215 @@
+"""The command line as a hostile user meets it: every input checked at the edge,
+one line and exit code 2 for bad input, never a traceback; provenance that
+replays; units that stay visible."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from taskenergy import __version__
+from taskenergy.cli import app
+
+runner = CliRunner()
+
+#: Cheap base invocations: one placement, or a 2 x 2 grid of 10-sample trajectories.
+BASE = {
+    "trajectory": ["trajectory", "par4", "--d", "0.1", "--phi", "0.5", "--theta", "1.0"],
+    "map": ["map", "scara", "--grid", "2", "--samples", "10"],
+    "cycle": ["cycle", "par4"],
+    "optimize": ["optimize", "scara", "--samples", "10", "--fix", "theta=0.5"],
+    "pareto": ["pareto", "scara", "--samples", "10", "--points", "1", "--fix", "theta=0.5"],
+    "show": ["show", "par4"],
+}
+
+#: Options each command takes a value for, and what they mean.
+OPTIONS = {
+    "trajectory": ["--d", "--theta", "--phi", "--z", "--length", "--time", "--accel", "--decel", "--law",
+                   "--space", "--samples", "--set", "--json", "--csv", "--plot", "--variant"],
+    "map": ["--case", "--d", "--theta", "--length", "--time", "--grid", "--samples", "--law", "--space",
+            "--set", "--out", "--variant"],
+    "cycle": ["--task", "--d", "--phi", "--theta", "--z", "--time-scale", "--law", "--space", "--set", "--json"],
+    "optimize": ["--case", "--bounds", "--fix", "--objective", "--measure", "--seed", "--tolerance", "--cycle",
+                 "--time-scale", "--law", "--space", "--samples", "--set", "--json", "--plot"],
+    "pareto": ["--case", "--bounds", "--fix", "--t-max", "--points", "--seed", "--law", "--space", "--samples",
+               "--set", "--out"],
+    "show": ["--variant", "--set"],
+}  # fmt: skip
+
+
+def _hostile_values(tmp: Path) -> st.SearchStrategy[str]:
+    """Input classes: non-numbers, NaN, +-inf, zero, negative, huge, booleans, unknown
+    names, malformed NAME=VALUE, and output paths that cannot be written."""
+    a_file = tmp / "a_file.txt"
+    a_file.write_text("x")
+    binary = tmp / "binary.toml"
+    binary.write_bytes(bytes(range(256)))
+    numbers = st.sampled_from(["nan", "-nan", "inf", "-inf", "0", "-0", "-1", "1e308", "-1e308", "1e-320",
+                               "99999999999999999999", "3", "0.5", "1e3", "2"])  # fmt: skip
+    words = st.sampled_from(["", " ", "abc", "true", "False", "speed", "watts", "none", "None", "[m]", "x=y",
+                             "q=1", "z=abc", "d=1:0", "d=nan:1", "d=0:inf", "T=0:1", "m_p=inf", "m_p=true",
+                             "m_p=nan", "m_p=-1", "m_p=", "=1", "K_r[9]=3", "K_r[0]=3", "tau_max=1,2",
+                             "nonexistent_param=1", "tei", "joint", "poly5", "1", "adept", "2:1:5", "0:1:1",
+                             "0:1:100000000"])  # fmt: skip
+    paths = st.sampled_from([str(a_file / "sub" / "x.json"), str(tmp), str(tmp / "x.unknownsuffix"),
+                             str(binary), str(a_file), "/proc/version/x.png"])  # fmt: skip
+    junk = st.text(st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=12)
+    return st.one_of(numbers, words, paths, junk, st.floats().map(repr), st.integers().map(str))
+
+
+def _one_line_error(result) -> bool:
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    return len(lines) == 1 and lines[0].startswith("error: ")
+
+
+@pytest.fixture(scope="module")
+def hostile_dir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("hostile")
+
+
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_no_traceback_for_any_typed_input(data, hostile_dir):
+    """Every command, one option with a hostile value: exit 0, 1 or 2, never an
+    unhandled exception, and code 2 comes with exactly one 'error:' line."""
+    command = data.draw(st.sampled_from(sorted(OPTIONS)))
+    option = data.draw(st.sampled_from(OPTIONS[command]))
+    value = data.draw(_hostile_values(hostile_dir))
+    args = [*BASE[command], option, value]
+    with runner.isolated_filesystem(temp_dir=hostile_dir):  # relative output paths land there
+        result = runner.invoke(app, args)
+    assert result.exit_code in (0, 1, 2), (args, result.output)
+    assert result.exception is None or isinstance(result.exception, SystemExit), (args, result.exception)
+    assert "Traceback" not in result.output, args
+    if result.exit_code == 2:
+        assert _one_line_error(result), (args, result.stderr)
+
+
+#: The issue's "silent wrong results" and "tracebacks", each now one line, exit 2,
+#: naming the option or field.
+REFUSED = [
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--time", "0"], "--time"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--length", "0"], "--length"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--samples", "0"], "--samples"),
+    (["map", "par4", "--samples", "0"], "--samples"),
+    (["reproduce", "--samples", "0"], "--samples"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--set", "m_p=inf"], "m_p"),
+    (["map", "par4", "--set", "m_p=inf"], "m_p"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--set", "m_p=true"], "m_p"),
+    (["optimize", "par4", "--objective", "speed"], "--objective"),
+    (["optimize", "par4", "--fix", "speed=1"], "--fix"),
+    (["optimize", "par4", "--fix", "z=abc"], "--fix"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--time", "inf"], "--time"),
+    (["map", "par4", "--grid", "100000"], "GiB"),
+    (["optimize", "par4", "--measure", "watts"], "--measure"),
+    (["optimize", "par4", "--tolerance", "-1"], "--tolerance"),
+    (["pareto", "par4", "--points", "0"], "--points"),
+    (["pareto", "par4", "--t-max", "nan"], "--t-max"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--plot", "{tmp}/x.unknown"], "--plot"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--json", "{tmp}"], "--json"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--json", "{file}/x.json"], "--json"),
+    (["map", "scara", "--out", "{file}"], "--out"),
+    (["cycle", "par4", "--task", "{binary}"], "UTF-8"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("args, named", REFUSED, ids=[" ".join(a[:1] + a[-2:]) for a, _ in REFUSED])
+def test_bad_input_is_refused_before_computing(args, named, tmp_path):
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "binary.nc").write_bytes(b"CDF\x01\x00\xff\xfe")
+    args = [a.format(tmp=tmp_path, file=tmp_path / "file", binary=tmp_path / "binary.nc") for a in args]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2, result.output
+    assert _one_line_error(result), result.stderr
+    assert named in result.stderr
+    assert "compiling" not in result.output and "wrote" not in result.output  # refused before any work
+
+
+def test_version():
+    for args in (["--version"], ["version"]):
+        result = runner.invoke(app, args)
+        assert result.exit_code == 0 and result.stdout.strip() == f"taskenergy {__version__}"
+
+
+def test_units_are_visible_in_help_and_tables():
+    help_text = runner.invoke(app, ["trajectory", "--help"]).stdout
+    assert "[m]" in help_text and "[rad]" in help_text and "[s]" in help_text
+    table = runner.invoke(app, ["trajectory", "scara", "--d", "0.4", "--theta", "0.5"]).stdout
+    assert "energy [J]" in table and "peak |tau| q3 [N]" in table and "peak |tau| theta1 [N m]" in table
+
+
+def test_replayed_optimum_gives_the_same_energy(tmp_path):
+    """The JSON of an optimum carries the task (with the paper case's direction of
+    travel); `trajectory` run from it reproduces the optimum's energy to 1e-12."""
+    out = tmp_path / "opt.json"
+    args = ["optimize", "par4", "--case", "1", "--samples", "40", "--fix", "phi=0.5", "--set", "m_p=0.3",
+            "--json", str(out)]  # fmt: skip
+    assert runner.invoke(app, args).exit_code == 0
+    doc = json.loads(out.read_text())
+    task, where = doc["task"], doc["placement"]
+    assert task["direction"] == "P_B -> P_A"  # the paper's case 1 travels backwards
+    replay = tmp_path / "replay.json"
+    args = ["trajectory", doc["robot"], *(x for k in ("d", "phi", "theta", "z") for x in (f"--{k}", repr(where[k]))),
+            "--length", repr(task["L"]), "--time", repr(task["law"]["T"]), "--law", task["law"]["kind"],
+            "--accel", repr(task["law"]["accel_fraction"]), "--decel", repr(task["law"]["decel_fraction"]),
+            "--samples", str(task["n_samples"]), "--space", task["space"],
+            "--reverse" if task["reverse"] else "--forward",
+            *(x for k, v in doc["overrides"].items() for x in ("--set", f"{k}={v}")), "--json", str(replay)]  # fmt: skip
+    assert runner.invoke(app, args).exit_code == 0
+    energy = json.loads(replay.read_text())["energy"]
+    assert math.isclose(energy, doc["energy"], rel_tol=1e-12, abs_tol=0.0)
+    # the direction matters: the forward task spends a different energy
+    forward = [a if a != "--reverse" else "--forward" for a in args]
+    runner.invoke(app, forward)
+    assert abs(json.loads(replay.read_text())["energy"] - doc["energy"]) > 1e-6 * doc["energy"]
+
+
+def test_overrides_are_recorded_in_every_output(tmp_path):
+    import xarray as xr
+
+    args = ["map", "scara", "--grid", "3", "--samples", "10", "--set", "m_p=0.7", "--out", str(tmp_path)]
+    assert runner.invoke(app, args).exit_code == 0
+    (nc,) = tmp_path.glob("scara_case*.nc")
+    ds = xr.load_dataset(nc, engine="scipy")
+    assert json.loads(ds.attrs["overrides"]) == {"m_p": 0.7}
+    assert ds.attrs["variant"] == "default" and ds.attrs["taskenergy"] == __version__
+    assert ds.attrs["direction"] in ("P_A -> P_B", "P_B -> P_A") and ds.attrs["n_samples"] == 10
+    csv_path = tmp_path / "t.csv"
+    args = ["trajectory", "scara", "--d", "0.4", "--theta", "0.5", "--set", "m_p=0.7", "--csv", str(csv_path)]
+    assert runner.invoke(app, args).exit_code == 0
+    lines = csv_path.read_text().splitlines()
+    assert '# overrides: {"m_p": 0.7}' in lines
+    header = next(line for line in lines if not line.startswith("#"))
+    assert "q3 [m]" in header and "tau3 [N]" in header and "qd3 [m/s]" in header and "q1 [rad]" in header
+
+
+def test_limits_flag_an_impossible_trajectory(tmp_path):
+    """--time 1e-6 is flagged: unchecked without limits, NOT within them with limits set."""
+    out = tmp_path / "t.json"
+    base = ["trajectory", "scara", "--d", "0.4", "--theta", "0.5", "--time", "1e-4", "--json", str(out)]
+    result = runner.invoke(app, base)
+    assert result.exit_code == 0 and "not checked" in result.stdout
+    assert json.loads(out.read_text())["limits_checked"] is False
+    result = runner.invoke(app, [*base, "--set", "tau_max=1000", "--set", "i_max=50"])
+    doc = json.loads(out.read_text())
+    assert "NOT FEASIBLE" in result.stdout and doc["limits_checked"] and doc["within_limits"] is False
+
+
+def test_cycle_takes_law_and_space(tmp_path):
+    energies = {}
+    for law, space in (("poly5", "operational"), ("trapezoidal", "joint")):
+        out = tmp_path / f"{law}.json"
+        args = ["cycle", "scara", "--d", "0.45", "--law", law, "--space", space, "--json", str(out)]
+        assert runner.invoke(app, args).exit_code == 0
+        doc = json.loads(out.read_text())
+        assert {s["law"]["kind"] for s in doc["task"]["segments"]} == {law}
+        assert {s["space"] for s in doc["task"]["segments"]} == {space}
+        energies[law] = doc["energy"]
+    assert np.isfinite(list(energies.values())).all() and energies["poly5"] != energies["trapezoidal"]
