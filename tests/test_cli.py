@@ -31,14 +31,14 @@ BASE = {
 
 #: Options each command takes a value for, and what they mean.
 OPTIONS = {
-    "trajectory": ["--d", "--theta", "--phi", "--z", "--length", "--time", "--accel", "--decel", "--law",
+    "trajectory": ["--threads", "--d", "--theta", "--phi", "--z", "--length", "--time", "--accel", "--decel", "--law",
                    "--space", "--samples", "--set", "--json", "--csv", "--plot", "--variant"],
-    "map": ["--case", "--d", "--theta", "--length", "--time", "--grid", "--samples", "--law", "--space",
+    "map": ["--threads", "--case", "--d", "--theta", "--length", "--time", "--grid", "--samples", "--law", "--space",
             "--set", "--out", "--variant"],
-    "cycle": ["--task", "--d", "--phi", "--theta", "--z", "--time-scale", "--law", "--space", "--set", "--json"],
-    "optimize": ["--case", "--bounds", "--fix", "--objective", "--measure", "--seed", "--tolerance", "--cycle",
+    "cycle": ["--threads", "--task", "--d", "--phi", "--theta", "--z", "--time-scale", "--law", "--space", "--set", "--json"],
+    "optimize": ["--threads", "--case", "--bounds", "--fix", "--objective", "--measure", "--seed", "--tolerance", "--cycle",
                  "--time-scale", "--law", "--space", "--samples", "--set", "--json", "--plot"],
-    "pareto": ["--case", "--bounds", "--fix", "--t-max", "--points", "--seed", "--law", "--space", "--samples",
+    "pareto": ["--threads", "--case", "--bounds", "--fix", "--t-max", "--points", "--seed", "--law", "--space", "--samples",
                "--set", "--out"],
     "show": ["--variant", "--set"],
 }  # fmt: skip

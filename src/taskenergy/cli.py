@@ -10,6 +10,7 @@ import csv
 import io
 import json
 import math
+import os
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -26,12 +27,13 @@ from typer.core import TyperGroup
 
 from . import __version__
 from ._jit import cache_folder, is_cached
-from .cases import available_papers, cases_for
+from .cases import available_papers, cases_for, load_paper
 from .energy import BREAKDOWN_DOC
 from .errors import InputError
 from .files import check_output_dir, check_output_file
 from .motion import MotionLaw
 from .optimize import MEASURES, OBJECTIVES, TIMING_VARIABLES
+from .parallel import set_threads
 from .provenance import comment_lines, flat, provenance, task_record
 from .robots import RobotModel, get_robot, robot_names
 from .summary import extrema, tei_summary
@@ -162,6 +164,7 @@ LawOpt = Annotated[Optional[str], typer.Option("--law", parser=OneOf(*LAWS),
                                                help="motion law: trapezoidal, poly3 or poly5 (default: the robot paper's)")]  # fmt: skip
 SpaceOpt = Annotated[Optional[str], typer.Option("--space", parser=OneOf(*SPACES),
                                                  help="plan in operational or joint space (default: the robot paper's)")]  # fmt: skip
+ThreadsOpt = Annotated[Optional[int], typer.Option(parser=Whole(1, 4 * (os.cpu_count() or 1)), help="threads for the placements (default: NUMBA_NUM_THREADS, the cores); results are identical for any count")]
 SeedOpt = Annotated[int, typer.Option(parser=Whole(0, 2**32 - 1), help="random seed (same seed, same answer)")]
 ANGLE = Real(-2 * math.pi, 2 * math.pi, "rad")
 
@@ -403,8 +406,10 @@ def trajectory(
     json_file: Annotated[Optional[Path], typer.Option("--json", help="write histories, energies and provenance")] = None,
     csv_file: Annotated[Optional[Path], typer.Option("--csv", help="write the time histories (provenance in # lines)")] = None,
     plot: Annotated[Optional[Path], typer.Option(help="write a figure of the histories (png, pdf, svg, ...)")] = None,
+    threads: ThreadsOpt = None,
 ) -> None:
     """Execute one placed task (Par4 paper, Figs. 6-7): torques, currents, power, energy."""
+    set_threads(threads)
     try:
         for path, option, figure in ((json_file, "--json", False), (csv_file, "--csv", False), (plot, "--plot", True)):
             if path is not None:
@@ -555,8 +560,10 @@ def map_(
     variant: VariantOpt = None,
     set_: SetOpt = None,
     out: Annotated[Optional[Path], typer.Option(help="folder for the NetCDF map and PNG figures")] = None,
+    threads: ThreadsOpt = None,
 ) -> None:
     """Energy map of a case (the paper's or the card's), any variable overridden: extrema, NetCDF, figure."""
+    set_threads(threads)
     try:
         if out is not None:
             check_output_dir(out, "--out")
@@ -587,6 +594,9 @@ def map_(
     note = _limits_note(r)
     if note:
         _say(f"torque and current limits: {note}", "dim")
+    hint = _variant_hint(r, c)
+    if hint:
+        _say(hint, "dim")
     if out:
         from .plots import plot_map
 
@@ -597,6 +607,18 @@ def map_(
             _save_figure(plot_map(ds, var=var, panel=panels), path, dict(ds.attrs))
         if set(ds.energy.dims) == {"d", "theta"}:
             _write_task_figures(r, task, ds, stem)
+
+
+def _variant_hint(robot: RobotModel, case: Any) -> str | None:
+    """Why this map's energies differ from the paper's table, when the variant differs."""
+    if case.table is None or robot.name not in available_papers():
+        return None
+    paper = load_paper(robot.name)
+    if paper.variant is None or robot.variant == paper.variant:
+        return None
+    return (f"model variant {robot.variant or 'default'}: the paper's Table {case.table} corresponds to "
+            f"--variant {paper.variant} (its printed reading); the energies differ by design, "
+            "see docs/model-notes.md, and `taskenergy reproduce` compares both")  # fmt: skip
 
 
 def _write_task_figures(robot: RobotModel, task: SegmentTask, ds: Any, stem: Path) -> None:
@@ -642,8 +664,10 @@ def reproduce(
     samples: Annotated[Optional[int], typer.Option(parser=Whole(3, 100_000), help="time samples per trajectory, 3..100000 (default: the paper case's)")] = None,
     out: Annotated[Optional[Path], typer.Option(help="folder for tables, NetCDF maps and PNG figures")] = None,
     json_file: Annotated[Optional[Path], typer.Option("--json", help="write the comparison as JSON")] = None,
+    threads: ThreadsOpt = None,
 ) -> None:
     """Recompute a paper's maps and print ours beside the published tables."""
+    set_threads(threads)
     from . import reproduce as rp
 
     try:
@@ -793,8 +817,10 @@ def cycle(
     variant: VariantOpt = None,
     set_: SetOpt = None,
     json_file: Annotated[Optional[Path], typer.Option("--json", help="write the energies and provenance as JSON")] = None,
+    threads: ThreadsOpt = None,
 ) -> None:
     """Energy of a multi-segment cycle (e.g. the Adept cycle), move by move."""
+    set_threads(threads)
     from .cycles import cycle_energy
 
     try:
@@ -856,8 +882,10 @@ def optimize(
     set_: SetOpt = None,
     json_file: Annotated[Optional[Path], typer.Option("--json", help="write the optimum, its task and provenance as JSON")] = None,
     plot: Annotated[Optional[Path], typer.Option(help="write a map around the optimum with the near-optimal region")] = None,
+    threads: ThreadsOpt = None,
 ) -> None:
     """Minimum-energy placement of a task over continuous bounds (differential evolution + polish)."""
+    set_threads(threads)
     from time import perf_counter
 
     from .optimize import optimize_placement, task_with_timing
@@ -936,8 +964,10 @@ def pareto(
     variant: VariantOpt = None,
     set_: SetOpt = None,
     out: Annotated[Optional[Path], typer.Option(help="folder for the table, NetCDF and plot")] = None,
+    threads: ThreadsOpt = None,
 ) -> None:
     """Minimum energy against execution time (Pareto front), with the optimal acceleration fraction."""
+    set_threads(threads)
     from .optimize import pareto_front
 
     try:

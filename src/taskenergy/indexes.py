@@ -15,6 +15,7 @@ from typing import Literal
 import numpy as np
 
 from ._jit import kernel
+from .parallel import for_blocks
 from .pipeline import joint_endpoints, joint_line
 from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, task_inertia
 from .tasks import SegmentTask
@@ -158,7 +159,13 @@ def trajectory_energy_index(
     square = lei == "square"
     k = robot.kernel_params()
     if task.space == "operational":
-        _tei_operational(k, A, B, s, w, square, np.zeros((robot.n_joints, s.size)), tei, ok)
+        def block(rows: slice) -> None:
+            _tei_operational(k, A[rows], B[rows], s, w, square, np.zeros((robot.n_joints, s.size)), tei[rows], ok[rows])
     else:
-        _tei_joint(k, *joint_endpoints(robot, A, B), s, sd, sdd, w, square, tei, ok)
+        qA, qB = joint_endpoints(robot, A, B)
+
+        def block(rows: slice) -> None:
+            _tei_joint(k, qA[rows], qB[rows], s, sd, sdd, w, square, tei[rows], ok[rows])
+
+    for_blocks(n, block)
     return tei, ok

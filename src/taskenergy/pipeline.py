@@ -20,6 +20,7 @@ import numpy as np
 from ._jit import kernel
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
 from .motion import MotionLaw
+from .parallel import for_blocks
 from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, operational_trajectory
 from .tasks import SegmentTask
 
@@ -250,11 +251,18 @@ def run_segment(
     pos = np.zeros((n, 3, t.size) if history else (0, 3, 0))
     dv = robot.drive()
     dr = dv.kernel_tuple()
+    k = robot.kernel_params()
     if task.space == "joint":
         qA, qB = joint_endpoints(robot, A, B)
-        _joint_kernel(robot.kernel_params(), qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos)
+        compiled, ends = _joint_kernel, (qA, qB)
     else:
-        _operational_kernel(robot.kernel_params(), A, B, s, sd, sdd, w, dr, res, ok, hist, pos)
+        compiled, ends = _operational_kernel, (A, B)
+
+    def block(rows: slice) -> None:
+        compiled(k, ends[0][rows], ends[1][rows], s, sd, sdd, w, dr, tuple(r[rows] for r in res), ok[rows],
+                 hist[rows], pos[rows])  # fmt: skip
+
+    for_blocks(n, block)
     energy = EnergyArrays(
         E_c, E_e, E_r, E_bus[:, 0], E_bus[:, 1],
         {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])},

@@ -1,0 +1,56 @@
+"""Placements in parallel: contiguous blocks of a batch on a pool of threads.
+
+The compiled kernels release the GIL (``nogil=True``, see :mod:`taskenergy._jit`),
+so threads run them truly in parallel.  A batch of n placements is cut into at
+most :func:`threads` contiguous blocks; each block is one kernel call writing its
+own rows of the result arrays.  Every placement is computed by the same
+arithmetic whatever the block it falls in, so results are bitwise identical for
+any thread count.  Memory grows by one block's scratch per thread.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+
+from .errors import InputError
+
+#: Fewest placements worth a thread of their own (below, one call does it all).
+MIN_BLOCK = 8
+
+
+def default_threads() -> int:
+    """numba's own thread count (``NUMBA_NUM_THREADS``, default: the cores)."""
+    import numba
+
+    return int(numba.config.NUMBA_NUM_THREADS)
+
+
+_state = {"threads": 0}
+_pools: dict[int, ThreadPoolExecutor] = {}
+
+
+def threads() -> int:
+    """The number of threads a batch is spread over."""
+    return _state["threads"] or default_threads()
+
+
+def set_threads(n: int | None) -> None:
+    """Use ``n`` threads (1 .. 4 x the cores); None restores the default."""
+    limit = 4 * (os.cpu_count() or 1)
+    if n is not None and not 1 <= n <= limit:
+        raise InputError(f"threads = {n}: allowed 1 .. {limit} (4 x the {os.cpu_count()} cores)")
+    _state["threads"] = n or 0
+
+
+def for_blocks(n: int, run: Callable[[slice], None]) -> None:
+    """Call ``run(rows)`` for contiguous row blocks covering range(n), in parallel."""
+    k = min(threads(), max(1, n // MIN_BLOCK))
+    if k == 1:
+        run(slice(0, n))
+        return
+    bounds = [n * i // k for i in range(k + 1)]
+    pool = _pools.get(k) or _pools.setdefault(k, ThreadPoolExecutor(k, thread_name_prefix="taskenergy"))
+    for future in [pool.submit(run, slice(a, b)) for a, b in zip(bounds, bounds[1:])]:
+        future.result()
