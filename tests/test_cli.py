@@ -4,6 +4,7 @@ replays; units that stay visible."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from pathlib import Path
@@ -83,7 +84,7 @@ def test_no_traceback_for_any_typed_input(data, hostile_dir):
     option = data.draw(st.sampled_from(OPTIONS[command]))
     value = data.draw(_hostile_values(hostile_dir))
     args = [*BASE[command], option, value]
-    with runner.isolated_filesystem(temp_dir=hostile_dir):  # relative output paths land there
+    with contextlib.chdir(hostile_dir):  # relative output paths land there
         result = runner.invoke(app, args)
     assert result.exit_code in (0, 1, 2), (args, result.output)
     assert result.exception is None or isinstance(result.exception, SystemExit), (args, result.exception)
