@@ -12,7 +12,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any, Optional
@@ -36,11 +36,14 @@ from .optimize import MEASURES, OBJECTIVES, TIMING_VARIABLES
 from .parallel import set_threads
 from .provenance import comment_lines, flat, provenance, task_record
 from .robots import RobotModel, get_robot, robot_names
+from .sampling import START_SAMPLES
 from .summary import extrema, tei_summary
 from .sweep import check_memory, energy_map, simulate
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 
 LAWS = ("trapezoidal", "poly3", "poly5")
+#: Relative tolerance of the energies when no sample count is given (issue 9).
+DEFAULT_RTOL = 1e-4
 SPACES = ("operational", "joint")
 
 class Real:
@@ -164,6 +167,7 @@ LawOpt = Annotated[Optional[str], typer.Option("--law", parser=OneOf(*LAWS),
                                                help="motion law: trapezoidal, poly3 or poly5 (default: the robot paper's)")]  # fmt: skip
 SpaceOpt = Annotated[Optional[str], typer.Option("--space", parser=OneOf(*SPACES),
                                                  help="plan in operational or joint space (default: the robot paper's)")]  # fmt: skip
+RtolOpt = Annotated[Optional[float], typer.Option(parser=Real(1e-8, 0.1, "(relative)"), help="relative tolerance of the energies: each placement gets the fewest samples that meet it (default 1e-4 unless --samples is given)")]
 ThreadsOpt = Annotated[Optional[int], typer.Option(parser=Whole(1, 4 * (os.cpu_count() or 1)), help="threads for the placements (default: NUMBA_NUM_THREADS, the cores); results are identical for any count")]
 SeedOpt = Annotated[int, typer.Option(parser=Whole(0, 2**32 - 1), help="random seed (same seed, same answer)")]
 ANGLE = Real(-2 * math.pi, 2 * math.pi, "rad")
@@ -370,6 +374,13 @@ def _case_task(case: Any, samples: int | None, law: str | None, space: str | Non
     return SegmentTask(**(task.model_dump() | given | {"law": motion}))
 
 
+def _tolerance(samples: int | None, rtol: float | None) -> float | None:
+    """The energy tolerance: --rtol, or 1e-4 when neither --rtol nor --samples is given."""
+    if samples is not None and rtol is not None:
+        raise InputError("--samples and --rtol: give one (a fixed sample count, or a tolerance that chooses it)")
+    return DEFAULT_RTOL if samples is None and rtol is None else rtol
+
+
 def _limits_note(robot: RobotModel) -> str | None:
     """Which limits the robot's parameters give, or a warning that none are checked."""
     given = [k for k, v in robot.limits().items() if v is not None]
@@ -400,6 +411,7 @@ def trajectory(
     law: LawOpt = None,
     space: SpaceOpt = None,
     samples: SamplesOpt = None,
+    rtol: RtolOpt = None,
     reverse: Annotated[Optional[bool], typer.Option("--reverse/--forward", help="travel P_B -> P_A / P_A -> P_B (default: the robot paper's case)")] = None,
     variant: VariantOpt = None,
     set_: SetOpt = None,
@@ -418,12 +430,14 @@ def trajectory(
         base = _default_case(robot)
         phi, z = (_paper_value(base, name, value) for name, value in (("phi", phi), ("z", z)))
         task = _case_task(base, samples, law, space, length, time, accel, decel, reverse)
+        rtol = _tolerance(samples, rtol)
         with _computing(r, "computing the trajectory"):
-            res = simulate(r, task, d=d, phi=phi, theta=theta, z=z)
+            res = simulate(r, task, d=d, phi=phi, theta=theta, z=z, rtol=rtol)
+        task = task.model_copy(update={"n_samples": res.n_samples})
     except InputError as exc:
         _fail(exc)
     placement = {"d": d, "phi": phi, "theta": theta, "z": z}
-    record = _record(r, task, placement=placement)
+    record = _record(r, task, placement=placement, rtol=rtol, error_estimate=res.error_estimate)
     limits = _limits_note(r)
     if not res.feasible:
         _say("the task is unreachable or crosses a singularity: energies are NaN", "yellow")
@@ -442,6 +456,8 @@ def trajectory(
     for j, e in enumerate(res.E_c_motor):
         _row(table, f"E_c motor {j + 1} [J]", f"{e:.4f}", "consumed by this motor")
     _row(table, "E_hold [J]", f"{res.E_hold:.4f}", "drawn holding the start point at rest for T (gravity load)")
+    chosen = f"chosen for rtol {rtol:g}: estimated error {res.error_estimate:.2g}" if rtol is not None else "given"
+    _row(table, "samples", str(res.n_samples), chosen)
     for key, value in res.breakdown.items():
         _row(table, f"  {key} [J]", f"{value:.4f}", BREAKDOWN_DOC[key])
     units = r.joint_units("tau")
@@ -470,7 +486,7 @@ def trajectory(
     if plot:
         from .plots import plot_trajectory
 
-        _save_figure(plot_trajectory(res, r), plot, record)
+        _save_figure(plot_trajectory(res, r, task=task), plot, record)
 
 
 def _write_csv(path: Path, robot: RobotModel, res: Any, record: dict[str, Any]) -> None:
@@ -554,6 +570,7 @@ def map_(
     time: Annotated[Optional[float], typer.Option(parser=Duration, help="execution time T [s] (default: the case's)")] = None,
     grid: GridPointsOpt = None,
     samples: SamplesOpt = None,
+    rtol: RtolOpt = None,
     law: LawOpt = None,
     space: SpaceOpt = None,
     tei: Annotated[bool, typer.Option(help="also map the Trajectory Energy Index")] = False,
@@ -578,9 +595,10 @@ def map_(
         panels = c.panels if c.panels is not None and np.size(coords[c.panels]) > 1 else None
         n = int(np.prod([np.size(v) for v in coords.values()]))
         check_memory(n, r.n_joints)
+        rtol = _tolerance(samples, rtol)
         with _computing(r, f"computing the map of case {c.name}"), \
                 _progress(n, f"case {c.name}", n * task.n_samples >= PROGRESS_THRESHOLD) as advance:  # fmt: skip
-            ds = energy_map(r, task, **coords, tei=tei, progress=advance)
+            ds = energy_map(r, task, **coords, tei=tei, progress=advance, rtol=rtol)
     except InputError as exc:
         _fail(exc)
     what = f"{r.name} case {c.name} ({r.variant or 'default'}; {task.law.kind}, {task.space} space)"
@@ -588,6 +606,10 @@ def map_(
     if tei:
         _print_extrema(f"{what}: energy and TEI minima [J, kg^0.5, m, rad, %]", [tei_summary(ds)])
     _say(f"{ds.attrs['n_infeasible']} of {ds.attrs['n_points']} placements infeasible (NaN)")
+    if rtol is not None:
+        _say(f"time samples chosen per placement for rtol {rtol:g}: {ds.attrs['n_samples_min']} .. "
+             f"{ds.attrs['n_samples']} ({ds.attrs['n_refined']} placements refined beyond "
+             f"{2 * START_SAMPLES}); largest estimated error {ds.attrs['error_estimate']:.2g}")  # fmt: skip
     if ds.attrs["n_over_limits"]:
         _say(f"{ds.attrs['n_over_limits']} feasible placements exceed a joint torque or motor current limit "
              "(variable within_limits)", "yellow")  # fmt: skip
@@ -681,10 +703,10 @@ def reproduce(
         reps, defaults = [], {}
         for key in keys:
             chosen = None if variant == "default" else variant
-            rep = rp.reproduce(key, chosen, grid, samples)
+            rep = rp.reproduce(key, chosen, grid, samples, progress=_announce(key, variant))
             reps.append(rep)
             if rep.variant != "default":
-                defaults[key] = rp.reproduce(key, None, grid, samples)
+                defaults[key] = rp.reproduce(key, None, grid, samples, progress=_announce(key, "default"))
     except InputError as exc:
         _fail(exc)
     lines = []
@@ -698,11 +720,17 @@ def reproduce(
         if base:
             lines.append(f"{rep.paper.key} (default, physically consistent model): {_mean_errors(base)}")
         lines += [f"  {'PASS' if ok else 'FAIL'}: {text}" for text, ok in rep.claims()]
+        lines += [f"  {text}" for text in rep.verdict()]
     _say("\n".join(lines))
     if json_file:
         _write_json(json_file, rp.to_json(reps, defaults))
     if out:
         _write_reproduction(out, reps, lines)
+
+
+def _announce(key: str, variant: str) -> Callable[[str, int, int], None]:
+    """Progress of ``reproduce``: one line before each sweep (each takes seconds)."""
+    return lambda label, i, n: _say(f"{key} ({variant}): map {i}/{n} ({label})", "dim")
 
 
 def _mean_errors(rep: Any) -> str:

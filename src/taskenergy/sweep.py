@@ -12,6 +12,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -23,6 +24,7 @@ from .indexes import LeiForm, trajectory_energy_index
 from .cycles import task_energy
 from .pipeline import hold_energy, run_pipeline
 from .provenance import map_attrs
+from .sampling import START_SAMPLES, Refinement, refine
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 
 #: Order of the map dimensions when several placement variables vary.
@@ -185,10 +187,13 @@ class Grid:
 
     def placement(self, start: int, stop: int) -> tuple[np.ndarray, ...]:
         """(d, phi, theta, z) of the flat grid points start..stop, each (stop - start,)."""
-        flat = np.arange(start, stop)
+        return self.at(np.arange(start, stop))
+
+    def at(self, flat: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(d, phi, theta, z) of the flat grid points ``flat`` (k,), each (k,)."""
         idx = dict(zip(self.dims, np.unravel_index(flat, self.shape))) if self.dims else {}
         return tuple(
-            self.values[k][idx[k]] if k in idx else np.full(stop - start, self.values[k])
+            self.values[k][idx[k]] if k in idx else np.full(flat.size, self.values[k])
             for k in ("d", "phi", "theta", "z")
         )
 
@@ -214,6 +219,7 @@ def energy_map(
     lei: LeiForm = "sqrt",
     chunk: int = DEFAULT_CHUNK,
     progress: Callable[[int], None] | None = None,
+    rtol: float | None = None,
 ) -> xr.Dataset:
     """Energy (and TEI) map over a grid of placements (Par4 paper Figs. 8-10, SCARA paper Figs. 6, 8).
 
@@ -228,14 +234,22 @@ def energy_map(
     E_c_motor and peak_torque (grid + motor), feasible; with ``breakdown=True``
     one ``breakdown_<term>`` per energy term; with ``tei=True`` the Trajectory
     Energy Index ``TEI`` (``energy=False`` computes the TEI alone).
+
+    With ``rtol`` the task's sample count is replaced by the smallest that
+    meets it (:mod:`taskenergy.sampling`); attributes ``rtol`` and
+    ``error_estimate`` record the choice (else ``rtol`` is "none").
     """
     grid = Grid.build(d=d, phi=phi, theta=theta, z=z)
     dims, shape, n = grid.dims, grid.shape, grid.size
     check_memory(n, robot.n_joints, len(BREAKDOWN_TERMS) if breakdown else 0)
-    res = evaluate_placements(
-        robot, task, grid.placement, n, energy=energy, breakdown=breakdown, tei=tei, lei=lei,
-        chunk=chunk, progress=progress,
-    )  # fmt: skip
+    kw = {"breakdown": breakdown, "tei": tei, "lei": lei, "chunk": chunk, "progress": progress}
+    refinement = None
+    if rtol is None:
+        res = evaluate_placements(robot, task, grid.placement, n, energy=energy, **kw)
+    elif not energy:
+        raise InputError("rtol: the sample count is chosen by the energies; give n_samples for a TEI-only map")
+    else:
+        res, refinement = refined_placements(robot, task, grid, rtol, **kw)
     data: dict[str, tuple] = {}
     if energy:
         data = {
@@ -263,11 +277,47 @@ def energy_map(
                              {"long_name": "peak joint torques and motor currents within the robot's limits"})  # fmt: skip
     coords = grid.coords()
     coords["motor"] = ("motor", list(robot.joint_names))
-    attrs = map_attrs(robot, task) | {
+    if refinement is not None:
+        data["n_samples"] = (dims, refinement.n_samples.reshape(shape), {"long_name": "time samples of the kept result"})
+        data["error_estimate"] = (dims, refinement.error_estimate.reshape(shape), {
+            "units": "1", "long_name": "estimated relative error of the energies (Richardson, taskenergy.sampling)"})  # fmt: skip
+    sampling = refinement.summary() if refinement is not None else {"rtol": "none"}
+    attrs = map_attrs(robot, task) | sampling | {
         "n_points": n, "n_infeasible": int(n - res.feasible.sum()),
         "n_over_limits": int((res.feasible & ~res.within_limits).sum()),
     }  # fmt: skip
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def refined_placements(
+    robot: RobotModel, task: SegmentTask, grid: Grid, rtol: float, **kw: Any
+) -> tuple[PlacementResults, Refinement]:
+    """:func:`evaluate_placements` of every grid point with its samples chosen by ``rtol``
+    (:func:`taskenergy.sampling.refine`); ``kw`` as for :func:`evaluate_placements`,
+    whose ``progress`` follows the first pass over all placements."""
+    if not isinstance(task, SegmentTask):
+        raise InputError("rtol: samples are chosen for single segments; give n_samples for a cycle")
+    progress = kw.pop("progress", None)
+    kept: list[PlacementResults] = []
+
+    def evaluate(m: int, idx: np.ndarray) -> tuple[np.ndarray, PlacementResults]:
+        report = progress if m == 2 * START_SAMPLES else None
+        r = evaluate_placements(robot, task.model_copy(update={"n_samples": m}), lambda a, b: grid.at(idx[a:b]),
+                                idx.size, progress=report, **kw)  # fmt: skip
+        return np.stack([r.energy, r.E_c, r.E_e, r.E_r]), r
+
+    def keep(idx: np.ndarray, r: PlacementResults) -> None:
+        if not kept:
+            kept.append(r)  # the first pass covers every placement
+            return
+        for name, value in vars(kept[0]).items():
+            new = getattr(r, name)
+            for k, arr in (value.items() if isinstance(value, dict) else [(None, value)]):
+                if arr.size:
+                    arr[idx] = new[k] if k is not None else new
+
+    refinement = refine(grid.size, rtol, evaluate, keep)
+    return kept[0], refinement
 
 
 @dataclass
@@ -281,7 +331,9 @@ class TrajectoryResult:
     within_limits : bool, peak torques and currents within the robot's limits;
     E_hold : [J] the energy drawn holding the start point at rest for the
     same time T (for a planar SCARA task: the quill held against gravity,
-    all of motor 3's energy; a reference, not a term of the breakdown).
+    all of motor 3's energy; a reference, not a term of the breakdown);
+    n_samples : the samples used; error_estimate : the estimated relative error
+    of the energies when chosen by ``rtol`` (:mod:`taskenergy.sampling`), else NaN.
     """
 
     t: np.ndarray
@@ -304,17 +356,27 @@ class TrajectoryResult:
     feasible: bool
     within_limits: bool
     E_hold: float
+    n_samples: int
+    error_estimate: float
 
 
 def simulate(
-    robot: RobotModel, task: SegmentTask, *, d: float, phi: float, theta: float, z: float
+    robot: RobotModel, task: SegmentTask, *, d: float, phi: float, theta: float, z: float,
+    rtol: float | None = None,
 ) -> TrajectoryResult:
     """Execute one placed task (Par4 paper, Figs. 6-7) and return its histories and energies.
 
     For joint-space planning the end-effector velocity and acceleration are
-    finite differences of the path (the path itself is exact).
+    finite differences of the path (the path itself is exact).  With ``rtol``
+    the sample count is the smallest that meets it (:mod:`taskenergy.sampling`);
+    ``n_samples`` and ``error_estimate`` of the result say what was used.
     """
     check_placement(d=d, phi=phi, theta=theta, z=z)
+    error = float("nan")
+    if rtol is not None:
+        _, refinement = refined_placements(robot, task, Grid.build(d=d, phi=phi, theta=theta, z=z), rtol)
+        task = task.model_copy(update={"n_samples": int(refinement.n_samples[0])})
+        error = float(refinement.error_estimate[0])
     res = run_pipeline(robot, task, d, phi, theta, z, history=True)
     e, h, mode = res.energy, res.history, robot.regeneration
     t, s, sd, sdd, _ = task.law.sample(task.n_samples)
@@ -335,4 +397,5 @@ def simulate(
         regeneration=mode, feasible=bool(e.feasible[0]),
         within_limits=bool(within_limits(robot, e.peak_torque, e.peak_current)[0]),
         E_hold=float(hold_energy(robot, res.A, task.law.T).drawn(mode)[0]),
+        n_samples=task.n_samples, error_estimate=error,
     )  # fmt: skip

@@ -1,0 +1,71 @@
+"""Time sampling chosen by accuracy: the refinement meets its tolerance against
+converged references, and spends samples only where a placement needs them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from taskenergy.cases import cases_for
+from taskenergy.errors import InputError
+from taskenergy.robots import get_robot
+from taskenergy.sampling import START_SAMPLES, refine
+from taskenergy.sweep import energy_map, simulate
+
+
+def _trapezoid(f, m: int) -> float:
+    t = np.linspace(0.0, 1.0, m)
+    y = f(t)
+    return float(np.sum((y[1:] + y[:-1]) / 2 * np.diff(t)))
+
+
+def test_refinement_meets_rtol_on_known_integrals():
+    """Integrals of exp(a t) on [0, 1] (exact (e^a - 1)/a): every placement ends within
+    rtol of the exact value, and the steeper integrands get more samples."""
+    a = np.array([0.5, 2.0, 8.0, 30.0])
+    exact = (np.exp(a) - 1) / a
+    kept = np.zeros_like(a)
+
+    def evaluate(m, idx):
+        e = np.array([_trapezoid(lambda t, k=k: np.exp(k * t), m) for k in a[idx]])
+        return np.stack([e, e]), e
+
+    def keep(idx, e):
+        kept[idx] = e
+
+    rtol = 1e-5
+    ref = refine(a.size, rtol, evaluate, keep)
+    assert np.all(np.abs(kept - exact) / exact <= rtol)
+    assert np.all(np.diff(ref.n_samples) >= 0) and ref.n_samples[-1] > ref.n_samples[0]
+    assert ref.n_samples[0] >= 2 * START_SAMPLES and np.all(ref.error_estimate <= rtol)
+
+
+def test_par4_map_meets_rtol_against_a_10000_sample_reference():
+    robot = get_robot("par4")
+    case = cases_for("par4")["1"]
+    grid = case.grid(8)
+    reference = energy_map(robot, case.task(10_000, None, None), **grid)
+    ds = energy_map(robot, case.task(None, None, None), **grid, rtol=1e-3)
+    scale = np.maximum(np.abs(reference.energy), np.abs(reference.E_c))
+    for name in ("energy", "E_c", "E_e", "E_r"):
+        assert float(np.nanmax(np.abs(ds[name] - reference[name]) / scale)) <= 1e-3, name
+    assert bool((ds.feasible == reference.feasible).all())
+    assert ds.attrs["rtol"] == 1e-3 and ds.attrs["error_estimate"] <= 1e-3
+    assert int(ds.n_samples.max()) == ds.attrs["n_samples"] and int(ds.n_samples.min()) >= 2 * START_SAMPLES
+
+
+def test_a_trajectory_chooses_its_samples():
+    robot = get_robot("scara")
+    task = cases_for("scara")["poly3-joint"].task(None, None, None)
+    where = {"d": 0.45, "phi": 0.0, "theta": 1.0, "z": -0.1}
+    fine = simulate(robot, task.model_copy(update={"n_samples": 20_000}), **where)
+    one = simulate(robot, task, **where, rtol=1e-4)
+    assert one.n_samples == one.t.size and one.error_estimate <= 1e-4
+    assert abs(one.energy - fine.energy) <= 1e-4 * abs(fine.energy)
+
+
+def test_bad_rtol_is_named():
+    robot = get_robot("scara")
+    case = cases_for("scara")["poly3-joint"]
+    with pytest.raises(InputError, match="rtol"):
+        energy_map(robot, case.task(None, None, None), **case.grid(3), rtol=0.0)
