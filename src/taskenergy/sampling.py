@@ -48,7 +48,8 @@ class Refinement:
     rtol: float
 
     def summary(self) -> dict[str, float | int | str]:
-        """Scalar attributes: rtol, the largest estimate, the range of samples."""
+        """Scalar attributes: rtol, the largest estimate, the range of samples, how many
+        placements were refined and how many stopped at MAX_SAMPLES short of rtol."""
         err = self.error_estimate[np.isfinite(self.error_estimate)]
         return {
             "rtol": self.rtol,
@@ -56,6 +57,7 @@ class Refinement:
             "n_samples": int(self.n_samples.max()),
             "n_samples_min": int(self.n_samples.min()),
             "n_refined": int((self.n_samples > 2 * START_SAMPLES).sum()),
+            "n_unconverged": int((err > SAFETY * self.rtol).sum()),
         }
 
 
