@@ -24,7 +24,7 @@ def describe_validation_error(exc: ValidationError, where: str) -> InputError:
     for err in exc.errors():
         field = ".".join(str(p) for p in err["loc"]) or "(root)"
         value = err.get("input", "missing")
-        parts.append(f"{where}.{field} = {value!r}: {err['msg']}")
+        parts.append(f"{where}.{field} = {value!r}: {err['msg'].removeprefix('Value error, ')}")
     return InputError("; ".join(parts))
 
 
