@@ -1,9 +1,12 @@
-"""Warm speed of energy maps, one line per map kind; JIT compile time separately.
+"""Warm speed of energy maps, one line per map kind and thread count; JIT compile time separately.
 
-Run: python benchmarks/bench_speed.py [--repeat 5]
+Run: python benchmarks/bench_speed.py [--repeat 5] [--no-compile]
 Each map is timed warm (compiled code cached on disk and loaded), the median
-of ``--repeat`` runs on one core (the kernels are single-threaded).  The
-compile time is measured in a fresh process with an empty numba cache.
+of ``--repeat`` runs, on one thread and on all threads (NUMBA_NUM_THREADS),
+with the ratio between them; then the maps with samples chosen by
+``rtol=1e-3`` against the paper's fixed counts, with their largest error
+against a 10,000-sample reference.  The compile time is measured in a fresh
+process with an empty numba cache.
 """
 
 from __future__ import annotations
@@ -13,9 +16,10 @@ import os
 import subprocess
 import sys
 import tempfile
+from datetime import date
 
 import numpy as np
-from _common import timed
+from _common import machine, timed
 
 #: name -> (robot, task keywords, placement grid, samples); 100 x 100 placements each.
 SCARA_GRID = dict(d=np.linspace(0.1, 0.7, 100), phi=0.0, theta=np.linspace(0, np.pi, 100), z=-0.1)
@@ -46,27 +50,48 @@ def compile_seconds() -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--no-compile", action="store_true", help="skip the fresh-cache compile timing")
     args = ap.parse_args()
 
-    from taskenergy import get_robot
+    from taskenergy import get_robot, parallel
     from taskenergy.motion import MotionLaw
     from taskenergy.sweep import energy_map
     from taskenergy.tasks import SegmentTask
 
-    print(f"JIT compile (fresh cache): {compile_seconds():.1f} s")
+    print(f"{machine()}, {os.cpu_count()} cores, {date.today()}; all threads = {parallel.default_threads()}")
+    if not args.no_compile:
+        print(f"JIT compile (fresh cache): {compile_seconds():.1f} s")
+    tasks = {}
     for name, (robot_name, kw, grid, n) in MAPS.items():
         robot = get_robot(robot_name)
         kw = dict(kw)
         law = MotionLaw(**kw.pop("law", {}))
-        task = SegmentTask(law=law, n_samples=n, **kw)
-        t, lo, hi = timed(lambda: energy_map(robot, task, **grid), args.repeat)
+        task = tasks[name] = SegmentTask(law=law, n_samples=n, **kw)
         shape = "x".join(str(np.size(v)) for v in grid.values() if np.size(v) > 1)
-        samples = 100 * 100 * n
-        print(f"{name} {shape}x{n}: {t:.3f} s, {samples / t / 1e6:.1f}e6 samples/s (min {lo:.3f}, max {hi:.3f})")
-        if robot_name == "scara":
-            t_tei, lo, hi = timed(lambda: energy_map(robot, task, energy=False, tei=True, **grid), args.repeat)
-            print(f"{name} TEI map {shape}x{n}: {t_tei:.3f} s (min {lo:.3f}, max {hi:.3f}); "
-                  f"energy / TEI time = {t / t_tei:.2f}")
+        kinds = {"": dict(), " TEI map": dict(energy=False, tei=True)} if robot_name == "scara" else {"": dict()}
+        energy_time = None
+        for kind, extra in kinds.items():
+            times = {}
+            for threads in (1, parallel.default_threads()):
+                parallel.set_threads(threads)
+                times[threads] = timed(lambda: energy_map(robot, task, **grid, **extra), args.repeat)
+            parallel.set_threads(None)
+            (t1, lo1, hi1), (tn, lon, hin) = times[1], times[parallel.default_threads()]
+            print(f"{name}{kind} {shape}x{n}: 1 thread {t1:.4f} s (min {lo1:.4f}, max {hi1:.4f}); "
+                  f"{parallel.default_threads()} threads {tn:.4f} s (min {lon:.4f}, max {hin:.4f}); "
+                  f"speedup {t1 / tn:.2f}" + (f"; energy / TEI time {energy_time / t1:.2f}" if kind else ""))
+            energy_time = t1
+    print("rtol = 1e-3 against the paper's samples, all threads (40 x 40 grids; error vs 10,000 samples):")
+    for name, (robot_name, _, grid, n) in MAPS.items():
+        robot, task = get_robot(robot_name), tasks[name]
+        coarse = {k: (np.linspace(v[0], v[-1], 40) if np.size(v) > 1 else v) for k, v in grid.items()}
+        reference = energy_map(robot, task.model_copy(update={"n_samples": 10_000}), **coarse)
+        scale = np.maximum(np.abs(reference.energy), np.abs(reference.E_c))
+        for label, kw in ((f"{n} samples", {}), ("rtol 1e-3", {"rtol": 1e-3})):
+            t, _, _ = timed(lambda: energy_map(robot, task, **coarse, **kw), args.repeat)
+            ds = energy_map(robot, task, **coarse, **kw)
+            err = max(float(np.nanmax(np.abs(ds[v] - reference[v]) / scale)) for v in ("energy", "E_c", "E_e", "E_r"))
+            print(f"  {name} {label}: {t:.4f} s, largest relative error {err:.2g}")
 
 
 if __name__ == "__main__":
