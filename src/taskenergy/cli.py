@@ -1031,3 +1031,5 @@ def pareto(
         path.write_text("\n".join(comment_lines(record)) + "\n" + df.to_csv(index=False))
         _say(f"wrote {path}")
         _save_figure(plot_pareto(ds), out / f"{r.name}_pareto.png", record)
+
+from . import cli_study  # noqa: E402,F401  (registers the study commands)

@@ -1,0 +1,765 @@
+"""Design studies: design axes x placement maps (or optima), on Dask, stored in Zarr, resumable.
+
+A study file (TOML) names a robot, a task, the placements every design is
+evaluated over (a grid, or ``optimize = true`` with bounds) and the design
+axes: robot parameters (any ``--set`` name, ``K_r[1]``), task options (L, T,
+accel, decel, law, space, samples, reverse) or a catalogue (a list of tables
+applied together, e.g. motors).  The designs are the Cartesian product of the
+axes, in file order.
+
+The design grid is cut into rectangular blocks (:func:`block_shape`), one
+Dask task each.  The client is the only writer: it creates a template store
+(metadata and coordinates, :func:`create_store`), then writes each finished
+block into its region of every variable and, last, sets the block's cells of
+the ``done`` mask.  A rerun on the same store skips the blocks whose cells are
+all done.  Every design is computed on its own from the study file alone, so
+the values do not depend on the blocking, the scheduler or the order in
+which blocks finish.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+import shutil
+import signal
+import tomllib
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from functools import cached_property
+from itertools import product
+from pathlib import Path
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import xarray as xr
+from pydantic import Field, field_validator
+
+from . import __version__
+from ._jit import cache_folder
+from .cases import cases_for
+from .cycles import task_energy
+from .errors import InputError, ValidatedModel
+from .motion import MotionLaw
+from .optimize import check_bounds, check_fixed, optimize_placement
+from .provenance import map_attrs
+from .robots import RobotModel, get_robot
+from .robots.base import per_joint_limit, within_limits
+from .summary import extrema
+from .sweep import DIM_ORDER, Grid, energy_map
+from .tasks import PLACEMENT_VARIABLES, SegmentTask
+
+#: Task options a study's [task] table and design axes may set: name -> (unit, SegmentTask/MotionLaw field).
+TASK_OPTIONS = {
+    "L": ("m", "L"), "T": ("s", "T"), "accel": ("-", "accel_fraction"), "decel": ("-", "decel_fraction"),
+    "law": ("-", "kind"), "space": ("-", "space"), "samples": ("-", "n_samples"), "reverse": ("-", "reverse"),
+}  # fmt: skip
+
+#: Trajectory samples (placements x time samples) a block aims at: ~1-2 s of compute on one core,
+#: far above the ~10-30 ms a block costs the scheduler, the transfer and the writer.
+BLOCK_WORK = 20_000_000
+
+#: Blocks the automatic block size keeps at least (when there are that many designs), for load
+#: balance over the workers; independent of the scheduler, so that every run lays the store out alike.
+MIN_BLOCKS = 8
+
+#: Most designs one block holds, whatever the automatic size says.
+BLOCK_DESIGNS_MAX = 4096
+
+SCHEDULERS = ("local", "synchronous")
+
+
+class TaskOptions(ValidatedModel):
+    """The study's [task] table; every option not given is the robot paper's (or card's) case's."""
+
+    input_name: ClassVar[str] = "study.task"
+
+    case: str | None = Field(None, description="named case whose task gives the defaults")
+    L: float | None = Field(None, gt=0, description="path length [m]")
+    T: float | None = Field(None, gt=0, le=1e3, description="execution time [s]")
+    accel: float | None = Field(None, gt=0, lt=1, description="t1/T (trapezoidal law)")
+    decel: float | None = Field(None, gt=0, lt=1, description="t3/T (trapezoidal law)")
+    law: Literal["trapezoidal", "poly3", "poly5"] | None = None
+    space: Literal["operational", "joint"] | None = None
+    samples: int | None = Field(None, ge=3, le=100_000, description="time samples per trajectory")
+    reverse: bool | None = None
+
+    def given(self) -> dict[str, Any]:
+        """The options given, by their study-file name (without ``case``)."""
+        return {k: v for k, v in self.model_dump(exclude={"case"}).items() if v is not None}
+
+
+class StudyFile(ValidatedModel):
+    """A study file as written: types and ranges of its keys (the rest is checked by :func:`load_study`)."""
+
+    input_name: ClassVar[str] = "study"
+
+    robot: str = Field(description="a built-in robot name or a robot card path")
+    variant: str | None = None
+    task: TaskOptions = TaskOptions()
+    placements: dict[str, Any] = Field(
+        description="per placement variable: a value, [start, stop, n], or with optimize = true 'LOW:HIGH'"
+    )
+    reference: dict[str, Any] | None = Field(None, description="a placement whose energy every design reports")
+    design: dict[str, list[Any]] = Field(description="design axes: a parameter or task option and its values")
+    keep_maps: bool = False
+    block: int | None = Field(None, ge=1, le=1_000_000, description="designs per block (default: automatic)")
+
+    @field_validator("design")
+    @classmethod
+    def _axes_not_empty(cls, design: dict[str, list[Any]]) -> dict[str, list[Any]]:
+        if not design:
+            raise ValueError("give at least one design axis")
+        empty = [k for k, v in design.items() if not v]
+        if empty:
+            raise ValueError(f"axis {empty[0]!r} has no values")
+        return design
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One design axis.
+
+    key : as in the study file (``K_r[1]``, ``T``, ``motor``); name : the
+    dimension name (``K_r_1``); values : per entry, the settings it applies
+    ({key: value}, several for a catalogue entry); labels : the coordinate
+    values (numbers, or names for catalogues and words); unit : SI unit.
+    """
+
+    key: str
+    name: str
+    values: tuple[dict[str, Any], ...]
+    labels: np.ndarray
+    unit: str
+
+    def __len__(self) -> int:
+        return len(self.values)
+
+
+@dataclass(frozen=True)
+class Placements:
+    """Where each design is evaluated: a grid (``optimize`` False) or bounds and fixed values.
+
+    grid : placement variable -> value or (n,) array [m, rad]; bounds, fixed :
+    for ``optimize``, free variable -> (low, high) and held variable -> value.
+    """
+
+    optimize: bool
+    grid: dict[str, float | np.ndarray] = field(default_factory=dict)
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    fixed: dict[str, float] = field(default_factory=dict)
+    seed: int = 0
+
+    @property
+    def free(self) -> list[str]:
+        """The placement variables each design's minimum is located in, in map order."""
+        if self.optimize:
+            return [k for k in DIM_ORDER if k in self.bounds]
+        return [k for k in DIM_ORDER if np.ndim(self.grid[k]) == 1]
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study: robot, base task options, placements, design axes.
+
+    ``text`` is the study file itself (stored in the results, and what a
+    resumed run must match).
+    """
+
+    text: str
+    robot: str
+    variant: str | None
+    task: TaskOptions
+    placements: Placements
+    reference: dict[str, float] | None
+    axes: tuple[Axis, ...]
+    keep_maps: bool
+    block: int | None
+
+    @property
+    def dims(self) -> list[str]:
+        return [a.name for a in self.axes]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(a) for a in self.axes)
+
+    @property
+    def n_designs(self) -> int:
+        return math.prod(self.shape)
+
+    def settings(self, index: Sequence[int]) -> dict[str, Any]:
+        """The settings of the design at ``index`` (one position per axis): {key: value}."""
+        out: dict[str, Any] = {}
+        for axis, i in zip(self.axes, index):
+            out |= axis.values[i]
+        return out
+
+    def robot_for(self, settings: dict[str, Any]) -> RobotModel:
+        """The design's robot: the study's robot with its parameter settings as overrides."""
+        return get_robot(self.robot, self.variant, {k: v for k, v in settings.items() if k not in TASK_OPTIONS})
+
+    @cached_property
+    def base_task(self) -> SegmentTask:
+        """The task of the case named in [task] (default: the robot's first case), or the
+        default segment for a robot without cases."""
+        cases = cases_for(self.robot)
+        if self.task.case is not None and self.task.case not in cases:
+            raise InputError(f"study.task.case = {self.task.case!r}: allowed {sorted(cases)}")
+        if not cases and not {"L", "T"} <= set(self.task.given()):
+            raise InputError(f"study.task: robot {self.robot!r} has no case to take defaults from; give L and T")
+        return cases[self.task.case or next(iter(cases))].task() if cases else SegmentTask()
+
+    def task_for(self, settings: dict[str, Any]) -> SegmentTask:
+        """The design's task: the case's task with the [task] options, then the design's."""
+        options = self.task.given() | {k: v for k, v in settings.items() if k in TASK_OPTIONS}
+        base = self.base_task
+        law = base.law.model_dump() | {TASK_OPTIONS[k][1]: v for k, v in options.items()
+                                       if k in ("T", "accel", "decel", "law")}  # fmt: skip
+        top = {TASK_OPTIONS[k][1]: v for k, v in options.items() if k in ("L", "space", "samples", "reverse")}
+        return SegmentTask(**(base.model_dump() | top | {"law": MotionLaw(**law)}))
+
+
+# --- reading a study file ---------------------------------------------------------------------------
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study file; every problem is one :class:`InputError` naming the key."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"study file {path}: not found")
+    return parse_study(path.read_text())
+
+
+def parse_study(text: str) -> Study:
+    """Validate study-file text (see :func:`load_study`): types, ranges, and each axis value
+    applied alone to the robot and the task, so that bad values fail before any computation."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"study file: not valid TOML: {exc}") from None
+    spec = StudyFile(**raw)
+    placements = _placements(spec.placements)
+    axes = tuple(_axis(key, values) for key, values in spec.design.items())
+    _check_names(axes)
+    study = Study(text, spec.robot, spec.variant, spec.task, placements, spec.reference, axes,
+                  spec.keep_maps, spec.block)  # fmt: skip
+    study.robot_for({})
+    study.task_for({})
+    for axis in axes:
+        for entry, label in zip(axis.values, axis.labels):
+            try:
+                study.robot_for(entry)
+                study.task_for(entry)
+            except InputError as exc:
+                raise InputError(f"study.design.{axis.key} = {label}: {exc}") from None
+    if spec.reference is not None:
+        _check_placement_table(spec.reference, "study.reference", need_all=True)
+    if spec.keep_maps and placements.optimize:
+        raise InputError("study.keep_maps = true: maps exist only for a grid of placements, not with optimize = true")
+    return study
+
+
+def _check_placement_table(values: dict[str, Any], where: str, need_all: bool) -> None:
+    unknown = [k for k in values if k not in PLACEMENT_VARIABLES]
+    if unknown:
+        raise InputError(f"{where}.{unknown[0]}: unknown placement variable; allowed: {list(PLACEMENT_VARIABLES)}")
+    missing = [k for k in PLACEMENT_VARIABLES if k not in values]
+    if need_all and missing:
+        raise InputError(f"{where}: missing {missing} (each a value [m, rad])")
+    for name, value in values.items():
+        unit, lo, hi = PLACEMENT_VARIABLES[name]
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool) and lo <= value <= hi
+                and math.isfinite(value)):  # fmt: skip
+            raise InputError(f"{where}.{name} = {value!r}: must be a finite number in [{lo}, {hi}] {unit}")
+
+
+def _placements(raw: dict[str, Any]) -> Placements:
+    """The [placements] table: per variable a value or [start, stop, n]; or ``optimize = true``,
+    ``seed``, and per variable a value or "LOW:HIGH" bounds."""
+    raw = dict(raw)
+    optimize = raw.pop("optimize", False)
+    seed = raw.pop("seed", 0)
+    if not isinstance(optimize, bool):
+        raise InputError(f"study.placements.optimize = {optimize!r}: must be true or false")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32) or (seed and not optimize):
+        raise InputError(f"study.placements.seed = {seed!r}: an integer in [0, 2^32), with optimize = true only")
+    scalars = {k: v for k, v in raw.items() if not isinstance(v, (list, str))}
+    _check_placement_table(scalars, "study.placements", need_all=False)
+    missing = [k for k in PLACEMENT_VARIABLES if k not in raw]
+    if missing:
+        raise InputError(f"study.placements: missing {missing}; each a value, [start, stop, n] or (optimize) 'LOW:HIGH'")
+    if optimize:
+        bounds, fixed = {}, {k: float(v) for k, v in scalars.items()}
+        for name, value in raw.items():
+            if isinstance(value, list):
+                raise InputError(f"study.placements.{name} = {value!r}: with optimize = true give a value or 'LOW:HIGH'")
+            if isinstance(value, str):
+                bounds[name] = _bounds(name, value)
+        if not bounds:
+            raise InputError("study.placements: optimize = true needs at least one variable with 'LOW:HIGH' bounds")
+        check_bounds(bounds)
+        check_fixed(fixed)
+        return Placements(True, bounds=bounds, fixed=fixed, seed=seed)
+    grid: dict[str, float | np.ndarray] = {k: float(v) for k, v in scalars.items()}
+    for name, value in raw.items():
+        if isinstance(value, str):
+            raise InputError(f"study.placements.{name} = {value!r}: 'LOW:HIGH' bounds need optimize = true; "
+                             "a grid is [start, stop, n]")  # fmt: skip
+        if isinstance(value, list):
+            ok = len(value) == 3 and isinstance(value[2], int) and not isinstance(value[2], bool) and 2 <= value[2] <= 1_000_000
+            if not ok:
+                raise InputError(f"study.placements.{name} = {value!r}: expected [start, stop, n] with 2 <= n <= 1000000")
+            for end in value[:2]:
+                _check_placement_table({name: end}, "study.placements", need_all=False)
+            grid[name] = np.linspace(float(value[0]), float(value[1]), value[2])
+    Grid.build(**grid)
+    return Placements(False, grid=grid)
+
+
+def _bounds(name: str, text: str) -> tuple[float, float]:
+    lo, sep, hi = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        return float(lo), float(hi)
+    except ValueError:
+        raise InputError(f"study.placements.{name} = {text!r}: expected 'LOW:HIGH' (SI units)") from None
+
+
+def _axis(key: str, values: list[Any]) -> Axis:
+    """A design axis from its study-file key and list of values (or of catalogue tables)."""
+    name = re.sub(r"\W", "_", key).strip("_")
+    if all(isinstance(v, dict) for v in values):
+        labels = [str(v.get("name", f"{key} {i + 1}")) for i, v in enumerate(values)]
+        entries = tuple({k: x for k, x in v.items() if k != "name"} for v in values)
+        if any(not e for e in entries):
+            raise InputError(f"study.design.{key}: every catalogue entry needs at least one parameter")
+        if len(set(labels)) < len(labels):
+            raise InputError(f"study.design.{key}: catalogue names must differ; got {labels}")
+        return Axis(key, name, entries, np.array(labels, dtype=object), "-")
+    kinds = {type(v) for v in values}
+    if not (kinds <= {int, float} or len(kinds) == 1) or kinds & {dict, list}:
+        raise InputError(f"study.design.{key} = {values!r}: values must be all numbers, all words, all "
+                         "booleans, or all tables (a catalogue)")  # fmt: skip
+    if len(set(values)) < len(values):
+        raise InputError(f"study.design.{key} = {values!r}: values must differ")
+    labels = np.array(values, dtype=object if kinds == {str} else None)
+    unit = TASK_OPTIONS[key][0] if key in TASK_OPTIONS else ""
+    return Axis(key, name, tuple({key: v} for v in values), labels, unit)
+
+
+#: Names the design dimensions may not take (result variables and other dimensions).
+RESERVED = {"joint", "done", "E_min", "E_max", "E_ref", "feasible_fraction", "within_limits", "peak_torque",
+            "peak_current", "tau_max", "i_max", "energy", "feasible", *PLACEMENT_VARIABLES,
+            *(f"{k}_min" for k in PLACEMENT_VARIABLES)}  # fmt: skip
+
+
+def _check_names(axes: tuple[Axis, ...]) -> None:
+    names = [a.name for a in axes]
+    for a in axes:
+        if not a.name or a.name in RESERVED or names.count(a.name) > 1:
+            raise InputError(f"study.design.{a.key}: its dimension name {a.name!r} is empty, taken by a result "
+                             "variable or by another axis; rename the axis")  # fmt: skip
+
+
+# --- one design ---------------------------------------------------------------------------------------
+
+
+def evaluate_design(study: Study, robot: RobotModel, task: SegmentTask) -> dict[str, Any]:
+    """The results of one design.
+
+    Returns E_min, E_max, E_ref [J], ``<var>_min`` [m, rad] for each free
+    placement variable, feasible_fraction [-], peak_torque [N m or N] and
+    peak_current [A] per joint at the minimum, within_limits (bool), tau_max,
+    i_max per joint (NaN: not given); with ``keep_maps`` the map's energy
+    [J] and feasible arrays (shape of the grid).  An all-infeasible design
+    has NaN values.  E_max and feasible_fraction are NaN with ``optimize``.
+    """
+    p, free = study.placements, study.placements.free
+    out: dict[str, Any] = {}
+    if p.optimize:
+        try:
+            res = optimize_placement(robot, task, p.bounds, p.fixed, seed=p.seed)
+            best, e_min = res.optimum, res.energy
+        except InputError:  # no feasible placement inside the bounds
+            best, e_min = None, np.nan
+        out |= {"E_max": np.nan, "feasible_fraction": np.nan}
+    else:
+        ds = energy_map(robot, task, **p.grid)
+        row = extrema(ds)[0]
+        e_min = row["E_min"]
+        best = {k: row[f"{k}_min"] if k in free else float(p.grid[k]) for k in PLACEMENT_VARIABLES}
+        best = None if np.isnan(e_min) else best
+        out |= {"E_max": row["E_max"], "feasible_fraction": float(ds.feasible.mean())}
+        if study.keep_maps:
+            out |= {"energy": ds.energy.values, "feasible": ds.feasible.values}
+    out["E_min"] = e_min
+    out |= {f"{k}_min": np.nan if best is None else best[k] for k in free}
+    nan = np.full(robot.n_joints, np.nan)
+    at = [w for w in (best, study.reference) if w is not None]  # the minimum and the reference, one call
+    e = task_energy(robot, task, *(np.array([w[k] for w in at]) for k in ("d", "phi", "theta", "z"))) if at else None
+    if best is None:
+        out |= {"peak_torque": nan, "peak_current": nan, "within_limits": False}
+    else:
+        out |= {"peak_torque": e.peak_torque[0], "peak_current": e.peak_current[0],
+                "within_limits": bool(within_limits(robot, e.peak_torque[:1], e.peak_current[:1])[0])}  # fmt: skip
+    if study.reference is not None:
+        out["E_ref"] = float(e.drawn(robot.regeneration)[-1])
+    for key, value in robot.limits().items():
+        arr = per_joint_limit(value, robot.joint_names, key)
+        out[key] = nan if arr is None else arr
+    return out
+
+
+# --- blocks -------------------------------------------------------------------------------------------
+
+
+Region = tuple[slice, ...]
+
+
+def block_shape(study: Study) -> tuple[int, ...]:
+    """Designs per block along each axis: trailing axes whole, one axis cut, leading axes 1.
+
+    The block holds ``study.block`` designs if given, else about
+    :data:`BLOCK_WORK` trajectory samples but at most 1/:data:`MIN_BLOCKS`
+    of the study (load balance) and at least one design.
+    """
+    if study.block is not None:
+        target = study.block
+    else:
+        per_design = study.task_for({}).n_samples * (
+            1 if study.placements.optimize else math.prod(np.size(v) for v in study.placements.grid.values()))
+        target = min(BLOCK_WORK // per_design, -(-study.n_designs // MIN_BLOCKS), BLOCK_DESIGNS_MAX)
+    target = max(1, target)
+    shape = []
+    for n in reversed(study.shape):
+        take = min(n, target)
+        shape.append(take)
+        target = max(1, target // n) if take == n else 1
+    return tuple(reversed(shape))
+
+
+def plan_blocks(shape: tuple[int, ...], block: tuple[int, ...]) -> list[Region]:
+    """Every block's region (a slice per axis), in C order of the design grid."""
+    starts = [range(0, n, b) for n, b in zip(shape, block)]
+    return [tuple(slice(s, min(s + b, n)) for s, b, n in zip(corner, block, shape)) for corner in product(*starts)]
+
+
+def compute_block(study: Study, region: Region) -> dict[str, np.ndarray]:
+    """Evaluate every design of a block (runs on a worker): result name -> array of shape
+    (block shape + the variable's own dimensions); designs sharing a robot reuse it."""
+    indices = list(product(*(range(s.start, s.stop) for s in region)))
+    robots: dict[str, RobotModel] = {}
+    rows = []
+    for index in indices:
+        settings = study.settings(index)
+        robot_key = repr(sorted((k, v) for k, v in settings.items() if k not in TASK_OPTIONS))
+        if robot_key not in robots:
+            robots[robot_key] = study.robot_for(settings)
+        rows.append(evaluate_design(study, robots[robot_key], study.task_for(settings)))
+    shape = tuple(s.stop - s.start for s in region)
+    return {k: np.asarray([r[k] for r in rows]).reshape(shape + np.shape(rows[0][k])) for k in rows[0]}
+
+
+def describe_region(study: Study, region: Region) -> str:
+    """The designs of a block as ``name = value`` or ``name = first..last`` per axis."""
+    parts = []
+    for axis, s in zip(study.axes, region):
+        labels = axis.labels[s]
+        parts.append(f"{axis.name} = {labels[0]}" if len(labels) == 1 else f"{axis.name} = {labels[0]}..{labels[-1]}")
+    return ", ".join(parts)
+
+
+# --- the store ----------------------------------------------------------------------------------------
+
+
+#: Result variables: name -> (extra dimensions, dtype, units, long name).
+VARIABLES: dict[str, tuple[tuple[str, ...], str, str, str]] = {
+    "E_min": ((), "f8", "J", "minimum energy over the placements"),
+    "E_max": ((), "f8", "J", "maximum energy over the placements (grid only)"),
+    "E_ref": ((), "f8", "J", "energy at the reference placement"),
+    "feasible_fraction": ((), "f8", "-", "fraction of the placements that are reachable and non-singular (grid only)"),
+    "peak_torque": (("joint",), "f8", "N m (N prismatic)", "peak |joint torque| at the minimum"),
+    "peak_current": (("joint",), "f8", "A", "peak |motor current| at the minimum"),
+    "tau_max": (("joint",), "f8", "N m (N prismatic)", "the design's joint torque limit (NaN: not given)"),
+    "i_max": (("joint",), "f8", "A", "the design's motor current limit (NaN: not given)"),
+    "within_limits": ((), "bool", "-", "peak torques and currents at the minimum within the limits"),
+    "done": ((), "bool", "-", "the design's block is written (a rerun skips done blocks)"),
+}
+
+
+def result_variables(study: Study) -> dict[str, tuple[tuple[str, ...], str, str, str]]:
+    """The study's variables: :data:`VARIABLES` (E_ref with a reference only), ``<var>_min``
+    per free placement variable, and with ``keep_maps`` the maps energy and feasible."""
+    out = {k: v for k, v in VARIABLES.items() if k != "E_ref" or study.reference is not None}
+    for k in study.placements.free:
+        out[f"{k}_min"] = ((), "f8", PLACEMENT_VARIABLES[k][0], f"{k} of the minimum-energy placement")
+    if study.keep_maps:
+        dims = tuple(study.placements.free)
+        out["energy"] = (dims, "f8", "J", "energy map of the design")
+        out["feasible"] = (dims, "bool", "-", "placement reachable and non-singular")
+    return out
+
+
+def study_attrs(study: Study) -> dict[str, Any]:
+    """Store attributes: the base design's provenance (robot, file, variant, task, version),
+    the study file's text and what the axes and placements are."""
+    base = map_attrs(study.robot_for({}), study.task_for({}))
+    return base | {
+        "study_file": study.text,
+        "design_axes": ", ".join(f"{a.name} ({a.key})" for a in study.axes),
+        "placements": "optimize" if study.placements.optimize else "grid",
+    }
+
+
+def template(study: Study) -> xr.Dataset:
+    """The store's layout as a lazy Dataset: coordinates, attributes, and every variable
+    filled (NaN, False) with one Zarr chunk per block."""
+    import dask.array as da
+
+    robot = study.robot_for({})
+    sizes = dict(zip(study.dims, study.shape)) | {"joint": robot.n_joints}
+    chunks = dict(zip(study.dims, block_shape(study))) | {"joint": robot.n_joints}
+    coords: dict[str, Any] = {
+        a.name: (a.name, a.labels, {"units": a.unit, "study_key": a.key,
+                                    "settings": repr(list(a.values)) if a.labels.dtype == object else ""})
+        for a in study.axes
+    }  # fmt: skip
+    coords["joint"] = ("joint", np.array(robot.joint_names, dtype=object), {"tau_units": ", ".join(robot.joint_units("tau"))})
+    if not study.placements.optimize:
+        grid = Grid.build(**study.placements.grid)
+        coords |= grid.coords()
+        sizes |= dict(zip(grid.dims, grid.shape))
+        chunks |= dict(zip(grid.dims, grid.shape))
+    data = {}
+    for name, (extra, dtype, units, doc) in result_variables(study).items():
+        dims = (*study.dims, *extra)
+        fill = False if dtype == "bool" else np.nan
+        lazy = da.full([sizes[d] for d in dims], fill, dtype=dtype, chunks=[chunks[d] for d in dims])
+        data[name] = (dims, lazy, {"units": units, "long_name": doc})
+    return xr.Dataset(data, coords=coords, attrs=study_attrs(study))
+
+
+def create_store(path: Path, study: Study) -> None:
+    """Write the template store: metadata and coordinates, no results."""
+    template(study).to_zarr(path, mode="w-", compute=False, zarr_format=3, consolidated=False)
+
+
+def _is_study_store(path: Path) -> bool:
+    import zarr
+
+    try:
+        return "study_file" in zarr.open_group(path, mode="r").attrs
+    except (FileNotFoundError, ValueError, KeyError, OSError):
+        return False
+
+
+def open_store(path: Path, study: Study, restart: bool = False) -> None:
+    """Make ``path`` a store of ``study``: create it, keep it (resume) if it is one of the same
+    study file, or with ``restart`` delete a study store and create it anew.  Anything else at
+    ``path`` is refused with an :class:`InputError` naming ``--out``."""
+    import zarr
+
+    if path.exists():
+        if not _is_study_store(path):
+            raise InputError(f"--out {path}: exists and is not a taskenergy study store; choose another path")
+        if restart:
+            shutil.rmtree(path)
+        else:
+            attrs = zarr.open_group(path, mode="r").attrs
+            if attrs["study_file"] != study.text or attrs.get("taskenergy") != __version__:
+                raise InputError(f"--out {path}: holds a different study (or one made by taskenergy "
+                                 f"{attrs.get('taskenergy')}); use --restart to start over, or another --out")  # fmt: skip
+            return
+    create_store(path, study)
+
+
+def pending_blocks(path: Path, study: Study, blocks: list[Region]) -> list[int]:
+    """Indices of the blocks not yet all done in the store."""
+    import zarr
+
+    done = zarr.open_group(path, mode="r")["done"][...]
+    return [k for k, region in enumerate(blocks) if not done[region].all()]
+
+
+@contextmanager
+def _deferred_interrupt() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) until the block inside is written, then raise it; a no-op off
+    the main thread."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
+
+
+def write_block(arrays: dict[str, Any], region: Region, result: dict[str, np.ndarray]) -> None:
+    """Write a block's results into its region of every variable (``arrays``: name -> Zarr
+    array), then mark it done (last, so that a block interrupted in the middle is
+    recomputed, never half-counted)."""
+    with _deferred_interrupt():
+        for name, values in result.items():
+            arrays[name][region] = values
+        arrays["done"][region] = True
+
+
+# --- running ------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Failure:
+    """A block that raised: its index, its designs (``name = a..b``) and the error."""
+
+    block: int
+    designs: str
+    error: str
+
+
+@dataclass
+class StudyRun:
+    """What one run did: blocks in the study, skipped (done before), computed, failed."""
+
+    blocks: int
+    skipped: int
+    computed: int = 0
+    failures: list[Failure] = field(default_factory=list)
+
+
+def warm_kernels(study: Study) -> None:
+    """Compile (or load from the disk cache) every kernel the study needs, once, in this
+    process, before the workers start: they then load the cached code instead of each
+    compiling it."""
+    p = study.placements
+    where = {k: (lo + hi) / 2 for k, (lo, hi) in p.bounds.items()} | p.fixed if p.optimize else \
+        dict(zip(("d", "phi", "theta", "z"), (float(v[0]) for v in Grid.build(**p.grid).placement(0, 1))))
+    spaces = {study.task_for(entry).space for axis in study.axes for entry in axis.values}
+    for space in sorted(spaces | {study.task_for({}).space}):
+        task = study.task_for({"space": space, "samples": 8})
+        task_energy(study.robot_for({}), task, *(np.array([where[k]]) for k in ("d", "phi", "theta", "z")))
+
+
+@contextmanager
+def _scheduler(name: str, workers: int | None) -> Iterator[Callable[[Study, list[tuple[int, Region]]], Iterator]]:
+    """A function that runs blocks and yields ``(k, result, error)`` as each finishes:
+    in this process (``synchronous``), on a new LocalCluster (``local``: ``workers``
+    processes, default one per core, one thread each) or on the cluster at a
+    ``tcp://HOST:PORT`` address."""
+    if name == "synchronous":
+        def run(study: Study, todo: list[tuple[int, Region]]) -> Iterator:
+            for k, region in todo:
+                try:
+                    yield k, compute_block(study, region), None
+                except Exception as exc:  # reported with the block's designs, the rest goes on
+                    yield k, None, exc
+
+        yield run
+        return
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if name == "local":
+        # the workers load the kernels this process compiled (the same cache folder, even if a
+        # source changed since), one thread each: one core per worker
+        env = {"NUMBA_CACHE_DIR": str(cache_folder()), "NUMBA_NUM_THREADS": "1"}
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=40, env=env)  # fmt: skip
+    client = Client(cluster if cluster is not None else name, timeout="30s")
+
+    def run(study: Study, todo: list[tuple[int, Region]]) -> Iterator:
+        # keys name the study file and the block: two studies on one cluster never share a task
+        digest = hashlib.sha256(study.text.encode()).hexdigest()[:16]
+        futures = {client.submit(compute_block, study, region, key=f"study-{digest}-block-{k}", pure=False): k
+                   for k, region in todo}  # fmt: skip
+        try:
+            for fut in as_completed(futures):
+                k = futures.pop(fut)
+                if fut.status == "error":
+                    yield k, None, fut.exception()
+                else:
+                    yield k, fut.result(), None
+                fut.release()
+        finally:
+            client.cancel(list(futures))
+
+    try:
+        yield run
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def check_scheduler(name: str, workers: int | None = None) -> None:
+    """Raise :class:`InputError` naming ``--scheduler`` unless it is local, synchronous or
+    tcp://HOST:PORT, or naming ``--workers`` if given for another scheduler than local."""
+    if name not in SCHEDULERS and not re.fullmatch(r"tcp://[\w.\-\[\]:]+:\d+", name):
+        raise InputError(f"--scheduler {name!r}: allowed local, synchronous or tcp://HOST:PORT")
+    if workers is not None and name != "local":
+        raise InputError(f"--workers {workers}: only for --scheduler local (a cluster has its own workers)")
+
+
+def run_study(
+    study: Study,
+    out: str | Path,
+    *,
+    scheduler: str = "local",
+    workers: int | None = None,
+    restart: bool = False,
+    started: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, Failure | None], None] | None = None,
+) -> StudyRun:
+    """Compute the study's pending blocks and write each into the store at ``out``.
+
+    ``started(pending, total)`` is called once the store is ready (before any
+    block runs); ``progress(k, failure)`` after each block is written (failure
+    None) or has failed.  A KeyboardInterrupt stops the run between two block
+    writes: the store stays consistent and a rerun resumes it.
+    """
+    import zarr
+
+    check_scheduler(scheduler, workers)
+    out = Path(out)
+    open_store(out, study, restart)
+    group = zarr.open_group(out, mode="r+")
+    arrays = {name: group[name] for name in result_variables(study)}
+    blocks = plan_blocks(study.shape, tuple(arrays["done"].chunks))
+    todo = pending_blocks(out, study, blocks)
+    report = StudyRun(blocks=len(blocks), skipped=len(blocks) - len(todo))
+    if started is not None:
+        started(len(todo), len(blocks))
+    if not todo:
+        return report
+    warm_kernels(study)
+    with _scheduler(scheduler, workers) as run:
+        for k, result, error in run(study, [(k, blocks[k]) for k in todo]):
+            failure = None
+            if error is None:
+                write_block(arrays, blocks[k], result)
+                report.computed += 1
+            else:
+                failure = Failure(k, describe_region(study, blocks[k]), f"{type(error).__name__}: {error}")
+                report.failures.append(failure)
+            if progress is not None:
+                progress(k, failure)
+    return report
+
+
+def open_study(path: str | Path) -> xr.Dataset:
+    """The results of a study store as a Dataset (lazy, Dask-backed); raises :class:`InputError`
+    if ``path`` is not a study store."""
+    path = Path(path)
+    if not _is_study_store(path):
+        raise InputError(f"{path}: not a taskenergy study store (made by `taskenergy study`)")
+    return xr.open_zarr(path, consolidated=False)

@@ -1,0 +1,259 @@
+"""Design studies: the same store whatever the scheduler, after an interruption or a killed
+worker; each design's minimum is the map's; failures reported, bad files refused by key."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from taskenergy import cli_study  # noqa: F401  (registers the study commands)
+from taskenergy import study as st
+from taskenergy._jit import cache_folder
+from taskenergy.cases import cases_for
+from taskenergy.cli import app
+from taskenergy.errors import InputError
+from taskenergy.motion import MotionLaw
+from taskenergy.optimize import optimize_placement
+from taskenergy.robots import get_robot
+from taskenergy.summary import extrema
+from taskenergy.sweep import energy_map
+
+#: 3 x 2 x 2 = 12 designs, each a 5 x 5 map of 10-sample moves, 2 designs a block: 6 blocks.
+STUDY = """
+robot = "scara"
+variant = "paper"
+block = 2
+[task]
+case = "poly3-joint"
+samples = {samples}
+[placements]
+d = [0.35, 0.65, {points}]
+theta = [0.0, 3.1416, {points}]
+phi = 0.0
+z = -0.1
+[reference]
+d = 0.5
+phi = 0.0
+theta = 1.5708
+z = -0.1
+[design]
+m_p = [0.0, 1.0, 2.0]
+"k_r[1]" = [0.0125, 0.01]
+T = [0.6, 0.8]
+"""
+
+SMALL = STUDY.format(samples=10, points=5)
+#: The same designs with ~0.1 s of work each, so that a killed worker dies inside a block.
+SLOW = STUDY.format(samples=5000, points=15)
+
+
+def store_files(path: Path) -> dict[str, bytes]:
+    """Every file of a store, by relative path: metadata, chunks, attributes."""
+    return {str(f.relative_to(path)): f.read_bytes() for f in sorted(path.rglob("*")) if f.is_file()}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A 2-worker LocalCluster (processes, one thread each) reached by its tcp:// address;
+    its workers use this process's kernel cache."""
+    from dask.distributed import LocalCluster
+
+    env = {"NUMBA_CACHE_DIR": str(cache_folder()), "NUMBA_NUM_THREADS": "1"}
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                      silence_logs=40, env=env) as c:  # fmt: skip
+        yield c
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """The small study computed synchronously, in this process."""
+    out = tmp_path_factory.mktemp("sync") / "s.zarr"
+    report = st.run_study(st.parse_study(SMALL), out, scheduler="synchronous")
+    assert (report.blocks, report.computed, report.failures) == (6, 6, [])
+    return out
+
+
+def test_local_cluster_gives_the_same_store(reference, tmp_path):
+    out = tmp_path / "l.zarr"
+    report = st.run_study(st.parse_study(SMALL), out, scheduler="local", workers=2)
+    assert report.computed == 6
+    assert store_files(out) == store_files(reference)
+
+
+def test_interrupted_then_resumed_gives_the_same_store(reference, cluster, tmp_path):
+    out, written = tmp_path / "i.zarr", []
+
+    def stop_after_two(k, failure):
+        written.append(k)
+        if len(written) == 2:
+            raise KeyboardInterrupt
+
+    study = st.parse_study(SMALL)
+    with pytest.raises(KeyboardInterrupt):
+        st.run_study(study, out, scheduler=cluster.scheduler_address, progress=stop_after_two)
+    assert int(st.open_study(out).done.sum()) == 2 * 2
+    report = st.run_study(study, out, scheduler=cluster.scheduler_address)
+    assert (report.skipped, report.computed) == (2, 4)
+    assert store_files(out) == store_files(reference)
+
+
+def test_killed_worker_costs_only_its_block(cluster, tmp_path):
+    import threading
+
+    from dask.distributed import Client
+
+    study = st.parse_study(SLOW)
+    st.run_study(study, tmp_path / "s.zarr", scheduler="synchronous")
+    killed: list[int] = []
+
+    def kill_a_busy_worker(client: Client, running: threading.Event) -> None:
+        """SIGKILL the first worker seen holding a block of the study, while the run goes on."""
+        while running.is_set() and not killed:
+            busy = [w for w, keys in client.processing().items() if any(str(k).startswith("study-") for k in keys)]
+            if busy:
+                pid = client.run(os.getpid, workers=busy[:1])[busy[0]]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+            time.sleep(0.005)
+
+    running = threading.Event()
+    running.set()
+    with Client(cluster.scheduler_address) as client:
+        killer = threading.Thread(target=kill_a_busy_worker, args=(client, running))
+        killer.start()
+        try:
+            report = st.run_study(study, tmp_path / "k.zarr", scheduler=cluster.scheduler_address)
+        finally:
+            running.clear()
+            killer.join()
+    assert killed, "no worker was seen holding a block"
+    with pytest.raises(ProcessLookupError):
+        os.kill(killed[0], 0)
+    assert (report.computed, report.failures) == (6, [])
+    assert store_files(tmp_path / "k.zarr") == store_files(tmp_path / "s.zarr")
+
+
+def test_design_minimum_is_the_maps(reference):
+    ds = st.open_study(reference)
+    robot = get_robot("scara", "paper", {"m_p": 2.0, "k_r[1]": 0.01})
+    base = cases_for("scara")["poly3-joint"].task(10)
+    task = base.model_copy(update={"law": MotionLaw(kind="poly3", T=0.8)})
+    grid = {"d": np.linspace(0.35, 0.65, 5), "theta": np.linspace(0.0, 3.1416, 5), "phi": 0.0, "z": -0.1}
+    row = extrema(energy_map(robot, task, **grid))[0]
+    design = ds.sel(m_p=2.0, k_r_1=0.01, T=0.8)
+    for key in ("E_min", "d_min", "theta_min", "E_max"):
+        assert float(design[key]) == row[key], key
+    at_ref = energy_map(robot, task, d=0.5, phi=0.0, theta=1.5708, z=-0.1)
+    assert float(design.E_ref) == float(at_ref.energy)
+    assert bool(design.done) and float(design.feasible_fraction) > 0
+    assert ds.attrs["study_file"] == SMALL and ds.attrs["variant"] == "paper"
+
+
+def test_kept_maps_are_the_designs_maps(tmp_path):
+    st.run_study(st.parse_study("keep_maps = true\n" + SMALL), tmp_path / "m.zarr", scheduler="synchronous")
+    design = st.open_study(tmp_path / "m.zarr").sel(m_p=1.0, k_r_1=0.0125, T=0.6)
+    robot = get_robot("scara", "paper", {"m_p": 1.0})
+    task = cases_for("scara")["poly3-joint"].task(10).model_copy(update={"law": MotionLaw(kind="poly3", T=0.6)})
+    ds = energy_map(robot, task, d=np.linspace(0.35, 0.65, 5), theta=np.linspace(0.0, 3.1416, 5), phi=0.0, z=-0.1)
+    assert design.energy.dims == ("d", "theta")
+    np.testing.assert_array_equal(design.energy.values, ds.energy.values)
+    np.testing.assert_array_equal(design.feasible.values, ds.feasible.values)
+
+
+def test_failing_block_is_reported_and_the_rest_written(reference, tmp_path, monkeypatch):
+    compute = st.evaluate_design
+
+    def fails_at_one_design(study, robot, task):
+        if robot.params.m_p == 1.0 and robot.params.k_r[0] == 0.01 and task.law.T == 0.8:
+            raise RuntimeError("drive model blew up")
+        return compute(study, robot, task)
+
+    monkeypatch.setattr(st, "evaluate_design", fails_at_one_design)
+    out, study = tmp_path / "f.zarr", st.parse_study(SMALL)
+    report = st.run_study(study, out, scheduler="synchronous")
+    assert report.computed == 5 and len(report.failures) == 1
+    failure = report.failures[0]
+    assert failure.designs == "m_p = 1.0, k_r_1 = 0.01, T = 0.6..0.8"
+    assert "drive model blew up" in failure.error
+    ds, ref = st.open_study(out), st.open_study(reference)
+    assert int(ds.done.sum()) == 10 and not ds.done.sel(m_p=1.0, k_r_1=0.01).any()
+    written = ds.done.values
+    np.testing.assert_array_equal(ds.E_min.values[written], ref.E_min.values[written])
+    monkeypatch.undo()
+    again = st.run_study(study, out, scheduler="synchronous")
+    assert (again.skipped, again.computed) == (5, 1)
+    assert store_files(out) == store_files(reference)
+
+
+def test_optimize_study_equals_the_optimiser(tmp_path):
+    text = SMALL.replace('d = [0.35, 0.65, 5]', 'd = "0.35:0.65"').replace('theta = [0.0, 3.1416, 5]',
+                                                                          'theta = "0.0:3.1416"')  # fmt: skip
+    text = text.replace("[design]\nm_p = [0.0, 1.0, 2.0]", "[design]\nm_p = [0.0, 2.0]").replace(
+        '"k_r[1]" = [0.0125, 0.01]\nT = [0.6, 0.8]\n', "").replace("z = -0.1\n[ref", "z = -0.1\noptimize = true\n[ref")  # fmt: skip
+    st.run_study(st.parse_study(text), tmp_path / "o.zarr", scheduler="synchronous")
+    ds = st.open_study(tmp_path / "o.zarr")
+    robot = get_robot("scara", "paper", {"m_p": 2.0})
+    res = optimize_placement(robot, cases_for("scara")["poly3-joint"].task(10),
+                             {"d": (0.35, 0.65), "theta": (0.0, 3.1416)}, {"phi": 0.0, "z": -0.1})  # fmt: skip
+    assert float(ds.E_min.sel(m_p=2.0)) == res.energy
+    assert float(ds.d_min.sel(m_p=2.0)) == res.optimum["d"]
+
+
+BAD = [
+    ('robot = "scara"', 'robot = "scarab"', "scarab"),
+    ("block = 2", "block = 0", "study.block"),
+    ("block = 2", "colour = 2", "study.colour"),
+    ("samples = 10", "samples = 2", "study.task.samples"),
+    ("case = \"poly3-joint\"", 'case = "nope"', "study.task.case"),
+    ("d = [0.35, 0.65, 5]", "d = [0.35, 0.65]", "study.placements.d"),
+    ("d = [0.35, 0.65, 5]", "d = [-0.35, 0.65, 5]", "study.placements.d"),
+    ("d = [0.35, 0.65, 5]", 'd = "0.35:0.65"', "study.placements.d"),
+    ("z = -0.1\n[ref", "[ref", "study.placements: missing ['z']"),
+    ("theta = 1.5708", "theta = true", "study.reference.theta"),
+    ("m_p = [0.0, 1.0, 2.0]", "m_p = [0.0, -1.0]", "study.design.m_p = -1.0"),
+    ("m_p = [0.0, 1.0, 2.0]", "m_x = [0.0, 1.0]", "study.design.m_x"),
+    ("m_p = [0.0, 1.0, 2.0]", "m_p = []", "study.design"),
+    ("m_p = [0.0, 1.0, 2.0]", 'm_p = [0.0, "heavy"]', "study.design.m_p"),
+    ("T = [0.6, 0.8]", "T = [0.6, 0.0]", "study.design.T = 0.0"),
+    ('"k_r[1]" = [0.0125, 0.01]', '"k_r[4]" = [0.0125]', "study.design.k_r[4]"),
+    ("block = 2", "block = 2\nkeep_maps = true\n[x", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "named"), BAD)
+def test_bad_study_file_is_one_error_naming_the_key(old, new, named):
+    assert old in SMALL
+    with pytest.raises(InputError) as err:
+        st.parse_study(SMALL.replace(old, new, 1))
+    assert named in str(err.value) and "\n" not in str(err.value)
+
+
+def test_cli_study_resumes_plots_and_refuses_bad_input(tmp_path):
+    runner = CliRunner()
+    study_file = tmp_path / "s.toml"
+    study_file.write_text(SMALL.replace("m_p = [0.0, 1.0, 2.0]", "m_p = [0.0]"))
+    out, fig = tmp_path / "s.zarr", tmp_path / "s.png"
+    args = ["study", str(study_file), "--out", str(out), "--scheduler", "synchronous"]
+    res = runner.invoke(app, [*args, "--plot", str(fig)])
+    assert res.exit_code == 0, res.output
+    assert "2 blocks computed" in res.output and fig.stat().st_size > 0
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0 and "0 blocks computed, 2 already done" in res.output
+    res = runner.invoke(app, ["study-plot", str(out), "--out", str(tmp_path / "p.svg")])
+    assert res.exit_code == 0 and (tmp_path / "p.svg").exists()
+    for bad, named in ((["--scheduler", "tcp:/nowhere"], "--scheduler"), (["--workers", "0"], "--workers"),
+                       (["--workers", "2"], "--workers")):  # fmt: skip
+        res = runner.invoke(app, [*args, *bad])
+        assert res.exit_code == 2 and named in res.output and "Traceback" not in res.output
+    study_file.write_text(SMALL.replace("m_p = [0.0, 1.0, 2.0]", "m_p = [-1.0]"))
+    res = runner.invoke(app, [*args, "--restart"])
+    assert res.exit_code == 2 and res.output.count("\n") == 1 and "study.design.m_p" in res.output
+    study_file.write_text(SMALL)
+    res = runner.invoke(app, ["study", str(study_file), "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "--out" in res.output
