@@ -68,6 +68,9 @@ MAX_ITER_HOME, MAX_ITER_PATH = 200, 30
 MAX_STEP = 0.2
 
 TASK_ROWS = {"position": (0, 1, 2), "position_yaw": (0, 1, 2, 5), "pose": (0, 1, 2, 3, 4, 5)}
+#: Size of every task system in the compiled hooks: the m controlled coordinates (m <= 6),
+#: padded by an identity block (see "Small dense linear algebra").
+TASK_SIZE = 6
 
 
 def _p(symbol: str, unit: str, description: str, **kw: Any) -> Any:
@@ -136,7 +139,16 @@ class SerialKernel(NamedTuple):
 
 
 # --------------------------------------------------------------------------
-# Small dense linear algebra (m <= 7), in place, no allocation
+# Small dense linear algebra (m <= 6), in place, no allocation
+#
+# The hooks call these with m = TASK_SIZE: the m x m task matrix sits in the
+# top-left block of a 6 x 6 array whose other rows and columns are those of
+# the identity, and vectors are zero beyond m.  Partial pivoting never picks
+# a padding row for a task column (its entries there are 0), so the factors
+# of the task block, the solutions and the singular-vector iterates are those
+# of the unpadded m x m system, and the padding stays identity / zero.  The
+# constant size lets LLVM unroll the loops (one 6 x 6 lu_solve in a compiled
+# loop: 87 ns against 243 ns with the size known only at run time).
 # --------------------------------------------------------------------------
 
 
@@ -305,13 +317,15 @@ def dls_step(A, e, N, piv, dq, m, damping):
 
 
 @kernel
-def solve_task(k, x, y, z, q, s, max_iter):
+def solve_task(k, x, y, z, q, s, max_iter, min_steps):
     """Inverse kinematics of one tool position with the orientation held, from the guess q (n,).
 
     Damped least squares iterations on the free joints (held joints stay at
     home), each step at most :data:`MAX_STEP`, until the position error is
     below :data:`TOL_POSITION` and the orientation error below
-    :data:`TOL_ORIENTATION`.  ``s`` is the :class:`IkScratch`; on return it
+    :data:`TOL_ORIENTATION`, after at least ``min_steps`` steps (1 from a
+    close prediction: one Newton step squares its error, so that the result is
+    at machine precision rather than anywhere within the tolerances).  ``s`` is the :class:`IkScratch`; on return it
     holds, at the converged q, the tool pose, the Jacobian, the task matrix A
     and the chain's frames (for :func:`tool_bias_from_work`).  Returns True
     when converged.
@@ -320,14 +334,14 @@ def solve_task(k, x, y, z, q, s, max_iter):
     for it in range(max_iter + 1):
         tool_jacobian(k.chain, q, s.w, s.R, s.p, s.J)
         ep, er = task_error(k, x, y, z, s.R, s.p, s.e)
-        if ep <= TOL_POSITION and er <= TOL_ORIENTATION:
+        if ep <= TOL_POSITION and er <= TOL_ORIENTATION and it >= min_steps:
             task_matrix(k, s.J, s.A)
             return True
         if it == max_iter or not (ep < 1e3 and er < 1e3):
             return False
         task_matrix(k, s.J, s.A)
         err2 = ep * ep + er * er
-        dls_step(s.A, s.e, s.N, s.piv, s.dq, m, min(1e-4, 1e-2 * err2))
+        dls_step(s.A, s.e, s.N, s.piv, s.dq, TASK_SIZE, min(1e-4, 1e-2 * err2))
         big = 0.0
         for c in range(m):
             big = max(big, abs(s.dq[c]))
@@ -344,13 +358,13 @@ class IkScratch(NamedTuple):
     R: np.ndarray  # (3, 3)
     p: np.ndarray  # (3,)
     J: np.ndarray  # (6, n)
-    A: np.ndarray  # (m, m)
-    N: np.ndarray  # (m, m)
-    e: np.ndarray  # (m,)
-    dq: np.ndarray  # (m,)
-    piv: np.ndarray  # (m,) int64
-    u: np.ndarray  # (m,) singular-vector estimate
-    b: np.ndarray  # (m,)
+    A: np.ndarray  # (TASK_SIZE, TASK_SIZE) task matrix, identity-padded beyond m
+    N: np.ndarray  # (TASK_SIZE, TASK_SIZE)
+    e: np.ndarray  # (TASK_SIZE,) zero beyond m, as are dq, u and b
+    dq: np.ndarray  # (TASK_SIZE,)
+    piv: np.ndarray  # (TASK_SIZE,) int64
+    u: np.ndarray  # (TASK_SIZE,) singular-vector estimate
+    b: np.ndarray  # (TASK_SIZE,)
     a6: np.ndarray  # (6,)
     tau: np.ndarray  # (n,)
     tau_g: np.ndarray  # (n,)
@@ -358,17 +372,21 @@ class IkScratch(NamedTuple):
     qd: np.ndarray  # (n,)
     qdd: np.ndarray  # (n,)
     M: np.ndarray  # (n, n)
-    X: np.ndarray  # (2, m)
+    X: np.ndarray  # (2, TASK_SIZE)
+    arc: np.ndarray  # (2, 3, n) q, dq/ds, d2q/ds2 along the path's arc length s, sample t in slot t % 2
+    speed: np.ndarray  # (2,) ds/dt [m/s] of those samples; 0 where not recorded
 
 
 @kernel
 def ik_scratch(k):
-    n, m = k.q_home.shape[0], k.free.shape[0]
+    n, m, size = k.q_home.shape[0], k.free.shape[0], TASK_SIZE
+    u = np.zeros(size)
+    u[:m] = 1.0
     return IkScratch(
         np.zeros((chain_work_rows(n), CHAIN_WORK_COLS)), np.zeros((3, 3)), np.zeros(3), np.zeros((6, n)),
-        np.zeros((m, m)), np.zeros((m, m)), np.zeros(m), np.zeros(m), np.zeros(m, dtype=np.int64),
-        np.ones(m), np.zeros(m), np.zeros(6), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
-        np.zeros(n), np.zeros((n, n)), np.zeros((2, m)),
+        np.eye(size), np.zeros((size, size)), np.zeros(size), np.zeros(size), np.zeros(size, dtype=np.int64),
+        u, np.zeros(size), np.zeros(6), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+        np.zeros(n), np.zeros((n, n)), np.zeros((2, size)), np.zeros((2, 3, n)), np.zeros(2),
     )  # fmt: skip
 
 
@@ -382,25 +400,96 @@ def within_joint_limits(k, q, qd):
 
 
 @kernel
+def record_arc_rates(s, pd, pdd, t):
+    """Store q and its derivatives with respect to the arc length s of the path at sample t
+    (slot t % 2 of ``s.arc``) for :func:`predict_from_arc`.
+
+    pd, pdd : (3, n_t) [m/s, m/s^2].  Chain rule with ds/dt = |pd| and
+    d2s/dt2 = pd . pdd / |pd|: dq/ds = qd / (ds/dt), d2q/ds2 = (qdd - dq/ds
+    d2s/dt2) / (ds/dt)^2.  At rest (|pd| = 0) the slot is marked unknown.
+    """
+    slot = t % 2
+    vx, vy, vz = pd[0, t], pd[1, t], pd[2, t]
+    sd2 = vx * vx + vy * vy + vz * vz
+    if not sd2 > 0.0:
+        s.speed[slot] = 0.0
+        return
+    sd = np.sqrt(sd2)
+    sdd = (vx * pdd[0, t] + vy * pdd[1, t] + vz * pdd[2, t]) / sd
+    s.speed[slot] = sd
+    for j in range(s.q.shape[0]):
+        d1 = s.qd[j] / sd
+        s.arc[slot, 0, j] = s.q[j]
+        s.arc[slot, 1, j] = d1
+        s.arc[slot, 2, j] = (s.qdd[j] - d1 * sdd) / sd2
+
+
+@kernel
+def predict_from_arc(k, p, t, s):
+    """Predict the free joints at sample t (t >= 2) of path p (3, n_t) into ``s.q`` from the two
+    previous samples recorded by :func:`record_arc_rates`: the two-point quintic Hermite
+    interpolant in the arc length (values, first and second derivatives at both ends; de Boor,
+    A Practical Guide to Splines (2001), Ch. I, osculatory interpolation), extrapolated by at most
+    three previous steps.  Its error is O(h^6) in the step h (UR5, 150-sample move: median
+    ~1e-12, so that the one Newton step that follows converges to machine precision).
+
+    Returns False (``s.q`` untouched) where a sample was at rest or not recorded, the step grows
+    more than threefold, or the prediction is not finite.
+    """
+    a, b = t % 2, (t - 1) % 2  # slots of samples t - 2 and t - 1
+    if t < 2 or not (s.speed[a] > 0.0 and s.speed[b] > 0.0):
+        return False
+    H = np.sqrt((p[0, t - 1] - p[0, t - 2]) ** 2 + (p[1, t - 1] - p[1, t - 2]) ** 2 + (p[2, t - 1] - p[2, t - 2]) ** 2)
+    h = np.sqrt((p[0, t] - p[0, t - 1]) ** 2 + (p[1, t] - p[1, t - 1]) ** 2 + (p[2, t] - p[2, t - 1]) ** 2)
+    if not (H > 0.0 and h <= 3.0 * H):
+        return False
+    x = 1.0 + h / H
+    x2 = x * x
+    x3 = x2 * x
+    w0 = 1.0 + x3 * (-10.0 + x * (15.0 - 6.0 * x))
+    w1 = 1.0 - w0
+    d0 = H * (x + x3 * (-6.0 + x * (8.0 - 3.0 * x)))
+    d1 = H * x3 * (-4.0 + x * (7.0 - 3.0 * x))
+    c0 = H * H * 0.5 * x2 * (1.0 + x * (-3.0 + x * (3.0 - x)))
+    c1 = H * H * 0.5 * x3 * (1.0 + x * (-2.0 + x))
+    A, B = s.arc[a], s.arc[b]
+    finite = True
+    for c in range(k.free.shape[0]):
+        j = k.free[c]
+        s.b[c] = w0 * A[0, j] + w1 * B[0, j] + d0 * A[1, j] + d1 * B[1, j] + c0 * A[2, j] + c1 * B[2, j]
+        finite = finite and np.isfinite(s.b[c])
+    if not finite:
+        return False
+    for c in range(k.free.shape[0]):
+        s.q[k.free[c]] = s.b[c]
+    return True
+
+
+@kernel
 def solve_path_point(k, p, t, s, first):
-    """IK of sample t of path p (3, n_t) into ``s.q``: from home if ``first``, else predicted
-    from the previous sample by one linear step (A^-1 of the position change).  Then the LU of
-    the task matrix and the singularity estimate.  Returns False if unconverged or singular."""
+    """IK of sample t of path p (3, n_t) into ``s.q``: from home if ``first``, else from
+    :func:`predict_from_arc` (then at least one Newton step) or, where it has no prediction,
+    from the previous sample by one linear step (A^-1 of the position change).  Then the LU
+    of the task matrix and the singularity estimate.  Returns False if unconverged or singular."""
     m = k.free.shape[0]
+    predicted = False
     if first:
         s.q[:] = k.q_home
+        s.speed[:] = 0.0
     else:
+        predicted = predict_from_arc(k, p, t, s)
+    if not (first or predicted):
         for r in range(m):
             row = k.rows[r]
             s.b[r] = p[row, t] - p[row, t - 1] if row < 3 else 0.0
-        lu_solve(s.A, s.piv, s.b, m)
+        lu_solve(s.A, s.piv, s.b, TASK_SIZE)
         for c in range(m):
             s.q[k.free[c]] += s.b[c]
-    if not solve_task(k, p[0, t], p[1, t], p[2, t], s.q, s, MAX_ITER_HOME if first else MAX_ITER_PATH):
+    if not solve_task(k, p[0, t], p[1, t], p[2, t], s.q, s, MAX_ITER_HOME if first else MAX_ITER_PATH, int(predicted)):
         return False
-    if not lu_factor(s.A, s.piv, m):
+    if not lu_factor(s.A, s.piv, TASK_SIZE):
         return False
-    return smallest_singular_value(s.A, s.piv, s.u, m, 3 if first else 1) >= k.tol
+    return smallest_singular_value(s.A, s.piv, s.u, TASK_SIZE, 3 if first else 1) >= k.tol
 
 
 @kernel
@@ -414,14 +503,14 @@ def solve_rates(k, v, a, s):
     for r in range(m):
         row = k.rows[r]
         s.b[r] = v[row] if row < 3 else 0.0
-    lu_solve(s.A, s.piv, s.b, m)
+    lu_solve(s.A, s.piv, s.b, TASK_SIZE)
     for c in range(m):
         s.qd[k.free[c]] = s.b[c]
     tool_bias_from_work(k.chain, s.qd, s.w, s.a6)
     for r in range(m):
         row = k.rows[r]
         s.b[r] = (a[row] if row < 3 else 0.0) - s.a6[row]
-    lu_solve(s.A, s.piv, s.b, m)
+    lu_solve(s.A, s.piv, s.b, TASK_SIZE)
     for c in range(m):
         s.qdd[k.free[c]] = s.b[c]
 
@@ -454,6 +543,7 @@ def serial_operational(k, p, pd, pdd, work, out, full):
         solve_rates(k, v, a, s)
         if not within_joint_limits(k, s.q, s.qd):
             return False
+        record_arc_rates(s, pd, pdd, t)
         joint_torques_into(k, s, out, t)
     return True
 
@@ -495,7 +585,7 @@ def planar_inertia(k, s, G, t):
     for d in range(2):
         s.b[:] = 0.0
         s.b[d] = 1.0
-        lu_solve(s.A, s.piv, s.b, m)
+        lu_solve(s.A, s.piv, s.b, TASK_SIZE)
         X[d] = s.b
     gxx = gxy = gyy = 0.0
     for i in range(m):
@@ -511,14 +601,13 @@ def planar_inertia(k, s, G, t):
 def serial_task_inertia(k, p, q, have_q, work, G):
     """G along one path (3, n_t): from the joint path q (n, n_t) if ``have_q``, else by inverse kinematics."""
     s = ik_scratch(k)
-    m = k.free.shape[0]
     for t in range(p.shape[1]):
         if have_q:
             for j in range(q.shape[0]):
                 s.q[j] = q[j, t]
             tool_jacobian(k.chain, s.q, s.w, s.R, s.p, s.J)
             task_matrix(k, s.J, s.A)
-            if not lu_factor(s.A, s.piv, m) or smallest_singular_value(s.A, s.piv, s.u, m, 3) < k.tol:
+            if not lu_factor(s.A, s.piv, TASK_SIZE) or smallest_singular_value(s.A, s.piv, s.u, TASK_SIZE, 3) < k.tol:
                 return False
         elif not solve_path_point(k, p, t, s, t == 0):
             return False
@@ -561,9 +650,9 @@ def polish(k, x, y, z, s, steps):
         tool_jacobian(k.chain, s.q, s.w, s.R, s.p, s.J)
         task_error(k, x, y, z, s.R, s.p, s.e)
         task_matrix(k, s.J, s.A)
-        if not lu_factor(s.A, s.piv, m):
+        if not lu_factor(s.A, s.piv, TASK_SIZE):
             return
-        lu_solve(s.A, s.piv, s.e, m)
+        lu_solve(s.A, s.piv, s.e, TASK_SIZE)
         for c in range(m):
             s.q[k.free[c]] += s.e[c]
 
@@ -612,7 +701,7 @@ class SerialArm(RobotModel):
         return tuple(bool(k == PRISMATIC) for k in self.chain.kind)
 
     def with_overrides(self, **overrides: Any) -> SerialArm:
-        merged = {**self._overrides(), **overrides}
+        merged = {**self.overrides, **overrides}
         return type(self)(self.card.path, self.variant, merged)
 
     def _check_per_joint(self) -> None:
