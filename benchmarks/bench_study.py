@@ -1,9 +1,9 @@
-"""A 200-design study (SCARA, 31 x 31 maps of 200-sample moves) on 1 and on 2 Dask workers.
+"""A design study (SCARA, 31 x 31 maps of 200-sample moves; 200 designs, or 200 x --scale) on 1 and on 2 Dask workers.
 
 Run: python benchmarks/bench_study.py [--workers 1 2] [--out /tmp/bench_study]
 
 * compute: every block computed in this process (``compute_block``), one
-  core, timed block by block before and after the cluster runs, the faster
+  thread as in a worker, timed block by block before and after the cluster runs, the faster
   of the two kept: the work a block is.
 * 1 and 2 workers: a LocalCluster (processes, one thread each), started and
   warmed before the clock starts; the time of ``run_study`` on a fresh store
@@ -55,12 +55,17 @@ name = "high-torque"
 
 
 def block_times(study: st.Study) -> list[float]:
-    """Wall time [s] of each block computed in this process (no scheduler, no writes)."""
+    """Wall time [s] of each block computed in this process on one thread, as a worker
+    computes it (NUMBA_NUM_THREADS=1; no scheduler, no writes)."""
+    from taskenergy import parallel
+
+    parallel.set_threads(1)
     times = []
     for region in st.plan_blocks(study.shape, st.block_shape(study)):
         t0 = time.perf_counter()
         st.compute_block(study, region)
         times.append(time.perf_counter() - t0)
+    parallel.set_threads(None)
     return times
 
 
@@ -89,9 +94,11 @@ def main() -> None:
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--block", type=int, nargs="*", default=[], help="designs per block besides the automatic size")
     ap.add_argument("--out", type=Path, default=Path("/tmp/bench_study"))
+    ap.add_argument("--scale", type=int, default=1, help="payload values x this: 200 x scale designs")
     args = ap.parse_args()
+    text = STUDY.replace("m_p = [0.0, 0.5, 1.0, 1.5, 2.0]", f"m_p = {[round(2 * i / (5 * args.scale - 1), 4) for i in range(5 * args.scale)]}")
     args.out.mkdir(parents=True, exist_ok=True)
-    studies = {"auto": st.parse_study(STUDY)} | {f"block{b}": st.parse_study(f"block = {b}\n{STUDY}") for b in args.block}
+    studies = {"auto": st.parse_study(text)} | {f"block{b}": st.parse_study(f"block = {b}\n{text}") for b in args.block}
     first = studies["auto"]
     st.warm_kernels(first)
     print(f"# {datetime.date.today()}, {machine()}, {os.cpu_count()} cores; "
