@@ -289,7 +289,7 @@ def _computing(robot: RobotModel, what: str) -> Iterator[None]:
     module = type(robot).__module__.rsplit(".", 1)[-1]
     cold = not is_cached(module) or not is_cached("pipeline")
     if cold:
-        console.print(f"compiling kernels, first run only (about 40 s per robot and planning space; "
+        console.print(f"compiling kernels, first run only (about 30 s per robot and planning space; "
                           f"cached in {cache_folder()})", style="dim", markup=False)  # fmt: skip
     if not console.is_terminal:
         yield
