@@ -74,7 +74,7 @@ def test_bad_bounds_name_the_variable(par4):
 def test_one_segment_cycle_is_the_segment(par4):
     """The cycle (-L/2, 0, 0) -> (L/2, 0, 0) placed at (d, phi, theta, z) is Eq. 21's task."""
     task = SegmentTask(L=0.15, law=MotionLaw(T=0.15), n_samples=90)
-    cyc = CycleTask.build(waypoints=[{"x": -0.075}, {"x": 0.075}], segments=[{"law": {"T": 0.15}}], n_samples=90)
+    cyc = CycleTask(waypoints=[{"x": -0.075}, {"x": 0.075}], segments=[{"law": {"T": 0.15}}], n_samples=90)
     where = (np.array([0.1, 0.4]), np.array([0.3, 1.0]), np.array([0.7, 2.0]), np.array([-0.9, -1.0]))
     a = cycle_energy(par4, cyc, *where).total
     b = run_pipeline(par4, task, *where).energy

@@ -77,7 +77,7 @@ def test_overrides_win_over_variant():
 )
 def test_bad_task_is_named(values, field):
     with pytest.raises(InputError) as exc:
-        SegmentTask.build(**values)
+        SegmentTask(**values)
     assert field in str(exc.value)
 
 
@@ -93,13 +93,13 @@ def test_bad_task_is_named(values, field):
 )
 def test_bad_motion_law_is_named(values, field):
     with pytest.raises(InputError) as exc:
-        MotionLaw.build(**values)
+        MotionLaw(**values)
     assert field in str(exc.value)
 
 
 def test_triangular_law_is_allowed():
     """t1 + t3 = T (no cruise) is a valid law."""
-    law = MotionLaw.build(accel_fraction=0.5, decel_fraction=0.5)
+    law = MotionLaw(accel_fraction=0.5, decel_fraction=0.5)
     s, sd, _ = law.profile(np.array([0.0, law.T / 2, law.T]))
     np.testing.assert_allclose(s, [0.0, 0.5, 1.0], atol=1e-15)
     assert sd[1] == pytest.approx(2.0 / law.T)

@@ -91,7 +91,7 @@ class CycleTask(ValidatedModel):
         names = sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
         if name not in names:
             raise InputError(f"unknown built-in cycle {name!r}; allowed: {names}")
-        return cls.build(**tomllib.loads(folder.joinpath(f"{name}.toml").read_text()))
+        return cls(**tomllib.loads(folder.joinpath(f"{name}.toml").read_text()))
 
     def scaled(self, factor: float) -> CycleTask:
         """The same cycle with every segment time and dwell multiplied by ``factor`` > 0."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import types
 import typing
-from typing import Any, ClassVar, Self
+from typing import Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
@@ -66,8 +66,3 @@ class ValidatedModel(StrictInput):
             super().__init__(**values)
         except ValidationError as exc:
             raise describe_validation_error(exc, self.input_name) from None
-
-    @classmethod
-    def build(cls, **values: Any) -> Self:
-        """The validated constructor (same as ``cls(**values)``), for call sites that read better so."""
-        return cls(**values)

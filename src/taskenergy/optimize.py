@@ -46,7 +46,7 @@ def task_with_timing(task, T: float | None, accel_fraction: float | None):
         law["T"] = float(T)
     if accel_fraction is not None:
         law["accel_fraction"] = law["decel_fraction"] = float(accel_fraction)
-    return task.model_copy(update={"law": MotionLaw.build(**law)})
+    return task.model_copy(update={"law": MotionLaw(**law)})
 
 
 @dataclass
