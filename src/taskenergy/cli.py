@@ -109,8 +109,8 @@ class OneOf:
 
 class OneLineErrors(TyperGroup):
     """Every error a user can cause ends in one line on stderr: usage errors and
-    input errors with exit code 2, a file that cannot be written or memory that
-    runs out with exit code 1 — never a traceback."""
+    input errors with exit code 2, a file that cannot be read or written, or
+    memory that runs out, with exit code 1 — never a traceback."""
 
     def main(self, args: Any = None, prog_name: str | None = None, complete_var: str | None = None,
              standalone_mode: bool = True, **extra: Any) -> Any:  # fmt: skip
@@ -131,7 +131,7 @@ class OneLineErrors(TyperGroup):
             _error("out of memory: use a coarser grid or fewer samples")
             code = 1
         except OSError as exc:
-            _error(f"cannot write {exc.filename or 'an output file'}: {exc.strerror or exc}")
+            _error(f"{exc.filename or 'file'}: {exc.strerror or exc}")
             code = 1
         if standalone_mode:
             sys.exit(code)
