@@ -390,9 +390,11 @@ def _limits_note(robot: RobotModel) -> str | None:
             "(set them with --set tau_max=... --set i_max=...)")  # fmt: skip
 
 
-Distance = Real(0.0, None, "m")
-Height = Real(None, None, "m")
-Length = Real(0.0, None, "m", open_low=True)
+#: Ranges of the task options: a robot cell is metres, not kilometres (beyond, the
+#: products of the law overflow and nothing physical is left to compute).
+Distance = Real(0.0, 1e3, "m")
+Height = Real(-1e3, 1e3, "m")
+Length = Real(0.0, 1e3, "m", open_low=True)
 Duration = Real(0.0, 1e3, "s", open_low=True)
 Fraction = Real(0.0, 1.0, "(fraction of T)", open_low=True, open_high=True)
 
@@ -400,11 +402,11 @@ Fraction = Real(0.0, 1.0, "(fraction of T)", open_low=True, open_high=True)
 @app.command()
 def trajectory(
     robot: RobotArg,
-    d: Annotated[float, typer.Option(parser=Distance, help="distance of the task midpoint from the axis [m], >= 0")],
+    d: Annotated[float, typer.Option(parser=Distance, help="distance of the task midpoint from the axis [m], in [0, 1000]")],
     theta: Annotated[float, typer.Option(parser=ANGLE, help="orientation of the task from the segment d [rad]")],
     phi: Annotated[Optional[float], typer.Option(parser=ANGLE, help="angle of the midpoint from the x axis [rad] (default: the robot paper's, if fixed)")] = None,
     z: Annotated[Optional[float], typer.Option(parser=Height, help="height of the task [m] (default: the robot paper's, if fixed)")] = None,
-    length: Annotated[Optional[float], typer.Option(parser=Length, help="path length L [m], > 0 (default: the robot paper's)")] = None,
+    length: Annotated[Optional[float], typer.Option(parser=Length, help="path length L [m], in (0, 1000] (default: the robot paper's)")] = None,
     time: Annotated[Optional[float], typer.Option(parser=Duration, help="execution time T [s], in (0, 1000] (default: the robot paper's)")] = None,
     accel: Annotated[Optional[float], typer.Option(parser=Fraction, help="acceleration time t1/T, in (0, 1) (trapezoidal law; default 1/3)")] = None,
     decel: Annotated[Optional[float], typer.Option(parser=Fraction, help="deceleration time t3/T, in (0, 1) (trapezoidal law; default 1/3)")] = None,

@@ -18,10 +18,10 @@ from .motion import MotionLaw
 
 #: Placement variables, their unit and allowed range.
 PLACEMENT_VARIABLES = {
-    "d": ("m", 0.0, np.inf),
+    "d": ("m", 0.0, 1e3),
     "phi": ("rad", -2 * np.pi, 2 * np.pi),
     "theta": ("rad", -2 * np.pi, 2 * np.pi),
-    "z": ("m", -np.inf, np.inf),
+    "z": ("m", -1e3, 1e3),
 }
 
 
@@ -30,7 +30,7 @@ class SegmentTask(ValidatedModel):
 
     input_name: ClassVar[str] = "task"
 
-    L: float = Field(0.150, gt=0, description="path length [m]")
+    L: float = Field(0.150, gt=0, le=1e3, description="path length [m]")
     law: MotionLaw = MotionLaw()
     n_samples: int = Field(150, ge=3, le=100_000, description="time samples per trajectory")
     reverse: bool = Field(False, description="travel from P_B to P_A instead of P_A to P_B")
