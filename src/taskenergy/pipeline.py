@@ -9,6 +9,11 @@ kinematics of the end points), calls the robot's compiled hook
 chain (:func:`~taskenergy.energy.sample_power`) and integrates with the
 trapezoidal rule phase by phase (see :meth:`MotionLaw.sample`).  Nothing of size (placements x samples) is allocated unless
 per-sample histories are asked for.
+
+The per-trajectory steps (energy integration, histories, masking) are
+``routine``s, compiled once and called, not inlined into each fused kernel:
+they run once per placement, so inlining them bought no speed (measured) and
+cost a quarter of the first compile.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel
+from ._jit import kernel, routine
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
 from .motion import MotionLaw
 from .parallel import for_blocks
@@ -30,7 +35,7 @@ N_PARTS = len(BREAKDOWN_TERMS) - 1
 HISTORY = ("q", "qd", "qdd", "tau", "current", "power")
 
 
-@kernel
+@routine
 def _mark_infeasible(res, hist, pos, a):
     for m in range(len(res)):
         res[m][a] = np.nan
@@ -58,7 +63,7 @@ def peak(x):
     return max(max(m0, m1), max(m2, m3))
 
 
-@kernel
+@routine
 def _trajectory_energy(b, w, dr, res, scratch, a):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
 
@@ -118,7 +123,7 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
         parts[a, m] = value
 
 
-@kernel
+@routine
 def _store_history(b, dr, hist, a):
     """Per-sample histories of placement ``a``: q, qd, qdd, tau from the hook; current and power."""
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
