@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import kernel, routine
+from .drives import SPEED_AT_REST
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
 from .motion import MotionLaw
 from .parallel import for_blocks
@@ -63,6 +64,46 @@ def peak(x):
     return max(max(m0, m1), max(m2, m3))
 
 
+@kernel
+def _integrands(qd, qdd, tau, tau_g, tau_f, c):
+    """The integrands of one joint at one sample: the drive chain (:func:`sample_power`) and the
+    breakdown terms [W], the squared rigid-body torque [N^2 m^2] and the current [A]; ``c`` the
+    joint's drive constants (K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen).
+
+    Returns (P, P_c, P_r, copper, friction, gravity, kinetic, gearbox, driver, emf, tau_sq, i);
+    P = P_c - P_r (Eq. 19) = copper + friction + gravity + kinetic + gearbox + driver + emf.
+    """
+    Kr, er, gp, Ij, fv, fs, Kt, Ke, Rj, ed, rg = c
+    P, i, copper, shaft, vi, fric_m, rotor = sample_power(qd, qdd, tau, Kr, er, gp, Ij, fv, fs, Kt, Ke, Rj, ed, rg)
+    P_c, P_r = split_power(P)
+    rigid = tau - tau_f
+    return (
+        P, P_c, P_r, copper, tau_f * qd + fric_m, tau_g * qd, (tau - tau_g - tau_f) * qd + rotor,
+        shaft - tau * qd, P - vi, vi - copper - shaft - fric_m - rotor, rigid * rigid, i,
+    )  # fmt: skip
+
+
+@kernel
+def _limit_at_rest(b, j, k, nb, nb2, Kr):
+    """Joint speed and torque (qd [rad/s], tau [N m]) of the one-sided limit at a rest end point,
+    or (NaN, NaN) when sample k is not one.
+
+    At t = 0 and t = T of a rest-to-rest move q' = 0, so the Coulomb terms and
+    the gearbox's direction (:func:`~taskenergy.drives.rest_sign`) take their
+    holding values; an instant later they take those of the motion.  The
+    integrals of Eq. 20 run over the motion, so the end samples get the limit
+    from inside: the speed sign of the neighbour ``nb`` (at a magnitude twice
+    :data:`~taskenergy.drives.SPEED_AT_REST`, whose power is nil) and the joint
+    friction extrapolated linearly from ``nb``, ``nb2``.  Without this the
+    trapezoidal rule converges only as h, not h^2 (docs/model-notes.md).
+    """
+    qd_k, qd_nb = b[1, j, k], b[1, j, nb]
+    if not (abs(Kr * qd_k) <= SPEED_AT_REST < abs(Kr * qd_nb)):
+        return np.nan, np.nan
+    tau_f = 2.0 * b[5, j, nb] - b[5, j, nb2] if nb2 != nb else b[5, j, nb]
+    return np.sign(qd_nb) * 2.0 * SPEED_AT_REST / Kr, b[3, j, k] - b[5, j, k] + tau_f
+
+
 @routine
 def _trajectory_energy(b, w, dr, res, scratch, a):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
@@ -73,7 +114,8 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
     parts, peak_tau, peak_i, tau_sq) result rows to fill; scratch : (3, n) for the
     summed power of all drives, |tau| and |i|.  Joint by joint along the
     samples, the sums in registers and the peaks taken afterwards, so that
-    the loop over samples vectorises.
+    the loop over samples vectorises; then the end samples at rest are
+    replaced by their one-sided limits (:func:`_limit_at_rest`).
     """
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq = res
@@ -84,28 +126,45 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
     for j in range(n_j):
         ec = er = ee = sq = 0.0
         # constants in locals: loop-invariant for the compiler (no aliasing with scratch)
-        Kr, er_j, gp, Ij, fv, fs = K_r[j], eta_r[j], gear_printed[j], I_m[j], f_v[j], f_s[j]
-        Kt, Ke, Rj, ed, rg = K_t[j], K_e[j], R[j], eta_d[j], regen[j]
+        c = (K_r[j], eta_r[j], gear_printed[j], I_m[j], f_v[j], f_s[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j])
         for k in range(n_t):
-            wk, qd_j, qdd_j, tau_j, tau_g, tau_f = w[k], b[1, j, k], b[2, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
-            P, i, copper, shaft, vi, fric_m, rotor = sample_power(
-                qd_j, qdd_j, tau_j, Kr, er_j, gp, Ij, fv, fs, Kt, Ke, Rj, ed, rg
+            wk = w[k]
+            P, P_c, P_r, copper, fric, grav, kinetic, gearbox, driver, mismatch, rigid_sq, i = _integrands(
+                b[1, j, k], b[2, j, k], b[3, j, k], b[4, j, k], b[5, j, k], c
             )
-            P_c, P_r = split_power(P)
             ec += wk * P_c
             er += wk * P_r
             ee += wk * P
             bus[k] += P
             cu += wk * copper
-            fr += wk * (tau_f * qd_j + fric_m)
-            gr += wk * tau_g * qd_j
-            kin += wk * ((tau_j - tau_g - tau_f) * qd_j + rotor)
-            gear += wk * (shaft - tau_j * qd_j)
-            drv += wk * (P - vi)
-            emf += wk * (vi - copper - shaft - fric_m - rotor)
-            sq += wk * (tau_j - tau_f) * (tau_j - tau_f)
-            abs_tau[k] = abs(tau_j)
+            fr += wk * fric
+            gr += wk * grav
+            kin += wk * kinetic
+            gear += wk * gearbox
+            drv += wk * driver
+            emf += wk * mismatch
+            sq += wk * rigid_sq
+            abs_tau[k] = abs(b[3, j, k])
             abs_i[k] = abs(i)
+        for k, nb, nb2 in ((0, min(1, n_t - 1), min(2, n_t - 1)), (n_t - 1, max(n_t - 2, 0), max(n_t - 3, 0))):
+            qd_lim, tau_lim = _limit_at_rest(b, j, k, nb, nb2, K_r[j])
+            if np.isnan(qd_lim):
+                continue
+            old = _integrands(b[1, j, k], b[2, j, k], b[3, j, k], b[4, j, k], b[5, j, k], c)
+            tau_f = b[5, j, k] + tau_lim - b[3, j, k]
+            new = _integrands(qd_lim, b[2, j, k], tau_lim, b[4, j, k], tau_f, c)
+            wk = w[k]
+            ee += wk * (new[0] - old[0])
+            ec += wk * (new[1] - old[1])
+            er += wk * (new[2] - old[2])
+            bus[k] += new[0] - old[0]
+            cu += wk * (new[3] - old[3])
+            fr += wk * (new[4] - old[4])
+            gr += wk * (new[5] - old[5])
+            kin += wk * (new[6] - old[6])
+            gear += wk * (new[7] - old[7])
+            drv += wk * (new[8] - old[8])
+            emf += wk * (new[9] - old[9])
         # element-wise: numba drops tuple-target stores into arrays unpacked from a tuple
         E_c[a, j] = ec
         E_r[a, j] = er
