@@ -205,6 +205,28 @@ def test_optimize_study_equals_the_optimiser(tmp_path):
     assert float(ds.d_min.sel(m_p=2.0)) == res.optimum["d"]
 
 
+def test_rtol_study_equals_the_rtol_map(tmp_path):
+    """[task] rtol: each design's E_min is the minimum of `energy_map(..., rtol=)`, E_ref that of
+    `simulate(..., rtol=)` at the reference, and the store keeps rtol and the error estimate."""
+    from taskenergy.sweep import simulate
+
+    text = SMALL.replace("samples = 10", "rtol = 1e-3").replace("T = [0.6, 0.8]", "T = [0.8]")
+    text = text.replace("m_p = [0.0, 1.0, 2.0]", "m_p = [2.0]")
+    st.run_study(st.parse_study(text), tmp_path / "r.zarr", scheduler="synchronous")
+    ds = st.open_study(tmp_path / "r.zarr").sel(m_p=2.0, k_r_1=0.01, T=0.8)
+    robot = get_robot("scara", "paper", {"m_p": 2.0, "k_r[1]": 0.01})
+    task = cases_for("scara")["poly3-joint"].task()
+    grid = dict(d=np.linspace(0.35, 0.65, 5), theta=np.linspace(0.0, 3.1416, 5), phi=0.0, z=-0.1)
+    ref_map = energy_map(robot, task, rtol=1e-3, **grid)
+    assert float(ds.E_min) == extrema(ref_map)[0]["E_min"]
+    assert float(ds.error_estimate) == ref_map.attrs["error_estimate"] <= 0.5e-3
+    at = simulate(robot, task, d=0.5, phi=0.0, theta=1.5708, z=-0.1, rtol=1e-3)
+    assert float(ds.E_ref) == pytest.approx(at.energy, rel=1e-12)
+    assert ds.attrs["rtol"] == 1e-3
+    with pytest.raises(InputError, match="study.task.rtol.*study.design.samples"):
+        st.parse_study(text.replace("T = [0.8]", "samples = [10, 20]"))
+
+
 BAD = [
     ('robot = "scara"', 'robot = "scarab"', "scarab"),
     ("block = 2", "block = 0", "study.block"),
@@ -223,6 +245,8 @@ BAD = [
     ("T = [0.6, 0.8]", "T = [0.6, 0.0]", "study.design.T = 0.0"),
     ('"k_r[1]" = [0.0125, 0.01]', '"k_r[4]" = [0.0125]', "study.design.k_r[4]"),
     ("block = 2", "block = 2\nkeep_maps = true\n[x", "not valid TOML"),
+    ("samples = 10", "samples = 10\nrtol = 1e-3", "study.task.rtol"),
+    ("samples = 10", "rtol = 0.5", "study.task.rtol"),
 ]
 
 

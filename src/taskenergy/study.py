@@ -5,7 +5,8 @@ evaluated over (a grid, or ``optimize = true`` with bounds) and the design
 axes: robot parameters (any ``--set`` name, ``K_r[1]``), task options (L, T,
 accel, decel, law, space, samples, reverse) or a catalogue (a list of tables
 applied together, e.g. motors).  The designs are the Cartesian product of the
-axes, in file order.
+axes, in file order.  ``rtol`` in [task] chooses the time samples per
+placement by accuracy, as ``taskenergy map --rtol`` does.
 
 The design grid is cut into rectangular blocks (:func:`block_shape`), one
 Dask task each.  The client is the only writer: it creates a template store
@@ -42,6 +43,7 @@ from . import __version__
 from ._jit import cache_folder
 from .cases import cases_for
 from .cycles import task_energy
+from .energy import EnergyArrays
 from .errors import InputError, ValidatedModel
 from .motion import MotionLaw
 from .optimize import check_bounds, check_fixed, optimize_placement
@@ -49,7 +51,7 @@ from .provenance import map_attrs
 from .robots import RobotModel, get_robot
 from .robots.base import per_joint_limit, within_limits
 from .summary import extrema
-from .sweep import DIM_ORDER, Grid, energy_map
+from .sweep import DIM_ORDER, Grid, energy_map, samples_for
 from .tasks import PLACEMENT_VARIABLES, SegmentTask
 
 #: Task options a study's [task] table and design axes may set: name -> (unit, SegmentTask/MotionLaw field).
@@ -85,11 +87,14 @@ class TaskOptions(ValidatedModel):
     law: Literal["trapezoidal", "poly3", "poly5"] | None = None
     space: Literal["operational", "joint"] | None = None
     samples: int | None = Field(None, ge=3, le=100_000, description="time samples per trajectory")
+    rtol: float | None = Field(
+        None, ge=1e-8, le=0.1, description="relative tolerance of the energies; time samples chosen per placement"
+    )
     reverse: bool | None = None
 
     def given(self) -> dict[str, Any]:
         """The options given, by their study-file name (without ``case``)."""
-        return {k: v for k, v in self.model_dump(exclude={"case"}).items() if v is not None}
+        return {k: v for k, v in self.model_dump(exclude={"case", "rtol"}).items() if v is not None}
 
 
 class StudyFile(ValidatedModel):
@@ -258,6 +263,13 @@ def parse_study(text: str) -> Study:
                 raise InputError(f"study.design.{axis.key} = {label}: {exc}") from None
     if spec.reference is not None:
         _check_placement_table(spec.reference, "study.reference", need_all=True)
+    if spec.task.rtol is not None:
+        clash = "study.task.samples" if spec.task.samples is not None else \
+            "study.design.samples" if "samples" in spec.design else \
+            "study.placements.optimize" if placements.optimize else None  # fmt: skip
+        if clash:
+            raise InputError(f"study.task.rtol: the samples are chosen by rtol; not with {clash} "
+                             "(the optimiser uses a fixed count)")  # fmt: skip
     if spec.keep_maps and placements.optimize:
         raise InputError("study.keep_maps = true: maps exist only for a grid of placements, not with optimize = true")
     return study
@@ -354,7 +366,7 @@ def _axis(key: str, values: list[Any]) -> Axis:
 
 #: Names the design dimensions may not take (result variables and other dimensions).
 RESERVED = {"joint", "done", "E_min", "E_max", "E_ref", "feasible_fraction", "within_limits", "peak_torque",
-            "peak_current", "tau_max", "i_max", "energy", "feasible", *PLACEMENT_VARIABLES,
+            "peak_current", "tau_max", "i_max", "energy", "feasible", "error_estimate", *PLACEMENT_VARIABLES,
             *(f"{k}_min" for k in PLACEMENT_VARIABLES)}  # fmt: skip
 
 
@@ -389,7 +401,7 @@ def evaluate_design(study: Study, robot: RobotModel, task: SegmentTask) -> dict[
             best, e_min = None, np.nan
         out |= {"E_max": np.nan, "feasible_fraction": np.nan}
     else:
-        ds = energy_map(robot, task, **p.grid)
+        ds = energy_map(robot, task, rtol=study.task.rtol, **p.grid)
         row = extrema(ds)[0]
         e_min = row["E_min"]
         best = {k: row[f"{k}_min"] if k in free else float(p.grid[k]) for k in PLACEMENT_VARIABLES}
@@ -397,22 +409,30 @@ def evaluate_design(study: Study, robot: RobotModel, task: SegmentTask) -> dict[
         out |= {"E_max": row["E_max"], "feasible_fraction": float(ds.feasible.mean())}
         if study.keep_maps:
             out |= {"energy": ds.energy.values, "feasible": ds.feasible.values}
+        if study.task.rtol is not None:
+            out["error_estimate"] = float(ds.attrs["error_estimate"])
     out["E_min"] = e_min
     out |= {f"{k}_min": np.nan if best is None else best[k] for k in free}
     nan = np.full(robot.n_joints, np.nan)
-    at = [w for w in (best, study.reference) if w is not None]  # the minimum and the reference, one call
-    e = task_energy(robot, task, *(np.array([w[k] for w in at]) for k in ("d", "phi", "theta", "z"))) if at else None
     if best is None:
         out |= {"peak_torque": nan, "peak_current": nan, "within_limits": False}
     else:
+        e = _energy_at(robot, task, best, study.task.rtol)
         out |= {"peak_torque": e.peak_torque[0], "peak_current": e.peak_current[0],
                 "within_limits": bool(within_limits(robot, e.peak_torque[:1], e.peak_current[:1])[0])}  # fmt: skip
     if study.reference is not None:
-        out["E_ref"] = float(e.drawn(robot.regeneration)[-1])
+        out["E_ref"] = float(_energy_at(robot, task, study.reference, study.task.rtol).drawn(robot.regeneration)[0])
     for key, value in robot.limits().items():
         arr = per_joint_limit(value, robot.joint_names, key)
         out[key] = nan if arr is None else arr
     return out
+
+
+def _energy_at(robot: RobotModel, task: SegmentTask, where: dict[str, float], rtol: float | None) -> EnergyArrays:
+    """Energies of the task at one placement (d, phi, theta, z [m, rad]), with the samples ``rtol``
+    chooses there when given."""
+    task, _ = samples_for(robot, task, where, rtol)
+    return task_energy(robot, task, *(np.array([where[k]]) for k in PLACEMENT_VARIABLES))
 
 
 # --- blocks -------------------------------------------------------------------------------------------
@@ -496,6 +516,8 @@ def result_variables(study: Study) -> dict[str, tuple[tuple[str, ...], str, str,
     """The study's variables: :data:`VARIABLES` (E_ref with a reference only), ``<var>_min``
     per free placement variable, and with ``keep_maps`` the maps energy and feasible."""
     out = {k: v for k, v in VARIABLES.items() if k != "E_ref" or study.reference is not None}
+    if study.task.rtol is not None:
+        out["error_estimate"] = ((), "f8", "-", "largest estimated relative error of the design's map energies")
     for k in study.placements.free:
         out[f"{k}_min"] = ((), "f8", PLACEMENT_VARIABLES[k][0], f"{k} of the minimum-energy placement")
     if study.keep_maps:
@@ -513,6 +535,7 @@ def study_attrs(study: Study) -> dict[str, Any]:
         "study_file": study.text,
         "design_axes": ", ".join(f"{a.name} ({a.key})" for a in study.axes),
         "placements": "optimize" if study.placements.optimize else "grid",
+        "rtol": "none" if study.task.rtol is None else study.task.rtol,
     }
 
 

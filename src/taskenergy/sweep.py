@@ -360,6 +360,17 @@ class TrajectoryResult:
     error_estimate: float
 
 
+def samples_for(
+    robot: RobotModel, task: SegmentTask, where: dict[str, float], rtol: float | None
+) -> tuple[SegmentTask, float]:
+    """The task with the sample count ``rtol`` chooses at one placement ``where`` (d, phi, theta, z
+    [m, rad]) and its estimated relative error; unchanged and NaN without ``rtol``."""
+    if rtol is None:
+        return task, float("nan")
+    _, refinement = refined_placements(robot, task, Grid.build(**where), rtol)
+    return task.model_copy(update={"n_samples": int(refinement.n_samples[0])}), float(refinement.error_estimate[0])
+
+
 def simulate(
     robot: RobotModel, task: SegmentTask, *, d: float, phi: float, theta: float, z: float,
     rtol: float | None = None,
@@ -372,11 +383,7 @@ def simulate(
     ``n_samples`` and ``error_estimate`` of the result say what was used.
     """
     check_placement(d=d, phi=phi, theta=theta, z=z)
-    error = float("nan")
-    if rtol is not None:
-        _, refinement = refined_placements(robot, task, Grid.build(d=d, phi=phi, theta=theta, z=z), rtol)
-        task = task.model_copy(update={"n_samples": int(refinement.n_samples[0])})
-        error = float(refinement.error_estimate[0])
+    task, error = samples_for(robot, task, dict(d=d, phi=phi, theta=theta, z=z), rtol)
     res = run_pipeline(robot, task, d, phi, theta, z, history=True)
     e, h, mode = res.energy, res.history, robot.regeneration
     t, s, sd, sdd, _ = task.law.sample(task.n_samples)
