@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import signal
 import time
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from taskenergy import study as st
 from taskenergy._jit import cache_folder
 from taskenergy.cases import cases_for
 from taskenergy.cli import app
+from taskenergy.cycles import CycleTask
 from taskenergy.errors import InputError
 from taskenergy.motion import MotionLaw
 from taskenergy.optimize import optimize_placement
@@ -225,6 +227,57 @@ def test_rtol_study_equals_the_rtol_map(tmp_path):
     assert ds.attrs["rtol"] == 1e-3
     with pytest.raises(InputError, match="study.task.rtol.*study.design.samples"):
         st.parse_study(text.replace("T = [0.8]", "samples = [10, 20]"))
+
+
+CYCLE = """
+robot = "scara"
+[task]
+cycle = "{cycle}"
+samples = 20
+[placements]
+d = [0.35, 0.6, 4]
+theta = [0.0, 3.0, 4]
+phi = 0.0
+z = -0.1
+[design]
+time_scale = [0.8, 1.0]
+m_p = [0.0, 2.0]
+"""
+
+
+def test_cycle_study_equals_the_cycle_map(tmp_path):
+    """[task] cycle (a file next to the study file) with a time_scale axis: each E_min is the minimum of
+    the energy map of that cycle, scaled; a cycle edited since refuses to resume."""
+    adept = resources.files("taskenergy").joinpath("data/cycles/adept.toml").read_text()
+    (tmp_path / "my.toml").write_text(adept)
+    (tmp_path / "s.toml").write_text(CYCLE.format(cycle="my.toml"))
+    study = st.load_study(tmp_path / "s.toml")
+    st.run_study(study, tmp_path / "c.zarr", scheduler="synchronous")
+    ds = st.open_study(tmp_path / "c.zarr")
+    cycle = CycleTask(**(CycleTask.builtin("adept").scaled(0.8).model_dump() | {"n_samples": 20}))
+    grid = dict(d=np.linspace(0.35, 0.6, 4), theta=np.linspace(0.0, 3.0, 4), phi=0.0, z=-0.1)
+    expect = extrema(energy_map(get_robot("scara", None, {"m_p": 2.0}), cycle, **grid))[0]["E_min"]
+    assert float(ds.E_min.sel(time_scale=0.8, m_p=2.0)) == expect
+    assert ds.attrs["cycle"] == "adept" and ds.attrs["cycle_time"] == pytest.approx(0.7)
+    (tmp_path / "my.toml").write_text(adept.replace("dwell = 0.05", "dwell = 0.06", 1))
+    with pytest.raises(InputError, match="different study"):
+        st.run_study(st.load_study(tmp_path / "s.toml"), tmp_path / "c.zarr", scheduler="synchronous")
+
+
+@pytest.mark.parametrize(("old", "new", "named"), [
+    ("samples = 20", "L = 0.2", "study.task.L"),
+    ("time_scale = [0.8, 1.0]", "T = [0.8, 1.0]", "study.design.T"),
+    ("samples = 20", "rtol = 1e-3", "study.task.rtol"),
+    ("samples = 20", 'case = "poly3-joint"', "study.task.case"),
+    ('cycle = "adept"\n', "", "study.design.time_scale"),
+    ('cycle = "adept"', 'cycle = "nope"', "study.task.cycle"),
+])  # fmt: skip
+def test_bad_cycle_study_is_one_error_naming_the_key(old, new, named):
+    text = CYCLE.format(cycle="adept")
+    assert old in text
+    with pytest.raises(InputError) as err:
+        st.parse_study(text.replace(old, new, 1))
+    assert named in str(err.value) and "\n" not in str(err.value)
 
 
 BAD = [

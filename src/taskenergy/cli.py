@@ -825,13 +825,7 @@ def _load_cycle(spec: str, scale: float, law: str | None = None, space: str | No
     """A cycle from an existing file path, else by built-in name; law/space applied to every move."""
     from .cycles import CycleTask
 
-    path = Path(spec)
-    if path.is_dir():
-        raise InputError(f"cycle {spec}: is a folder, expected a cycle TOML file")
-    if path.exists() or spec.endswith(".toml"):
-        cycle = CycleTask.from_toml(path)
-    else:
-        cycle = CycleTask.builtin(spec)
+    cycle = CycleTask.find(spec)
     cycle = cycle.with_motion(law, space) if (law, space) != (None, None) else cycle
     return cycle.scaled(scale) if scale != 1.0 else cycle
 

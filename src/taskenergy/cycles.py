@@ -85,6 +85,17 @@ class CycleTask(ValidatedModel):
         return cls(**raw)
 
     @classmethod
+    def find(cls, spec: str, folder: Path | None = None) -> CycleTask:
+        """A cycle from a TOML file (an existing path, or one ending in .toml; relative paths
+        from ``folder`` when given), else the built-in cycle of that name."""
+        path = Path(spec) if folder is None else folder / spec
+        if path.is_dir():
+            raise InputError(f"cycle {spec}: is a folder, expected a cycle TOML file")
+        if path.exists() or spec.endswith(".toml"):
+            return cls.from_toml(path)
+        return cls.builtin(spec)
+
+    @classmethod
     def builtin(cls, name: str) -> CycleTask:
         """A cycle shipped with the package, e.g. ``"adept"``."""
         folder = resources.files("taskenergy").joinpath("data/cycles")

@@ -42,7 +42,7 @@ from pydantic import Field, field_validator
 from . import __version__
 from ._jit import cache_folder
 from .cases import cases_for
-from .cycles import task_energy
+from .cycles import CycleTask, task_energy
 from .energy import EnergyArrays
 from .errors import InputError, ValidatedModel
 from .motion import MotionLaw
@@ -58,7 +58,11 @@ from .tasks import PLACEMENT_VARIABLES, SegmentTask
 TASK_OPTIONS = {
     "L": ("m", "L"), "T": ("s", "T"), "accel": ("-", "accel_fraction"), "decel": ("-", "decel_fraction"),
     "law": ("-", "kind"), "space": ("-", "space"), "samples": ("-", "n_samples"), "reverse": ("-", "reverse"),
+    "time_scale": ("-", "time_scale"),
 }  # fmt: skip
+
+#: The task options that apply to a cycle (each of its moves); the others belong to a single segment.
+CYCLE_OPTIONS = ("law", "space", "samples", "time_scale")
 
 #: Trajectory samples (placements x time samples) a block aims at: ~1-2 s of compute on one core,
 #: far above the ~10-30 ms a block costs the scheduler, the transfer and the writer.
@@ -91,10 +95,14 @@ class TaskOptions(ValidatedModel):
         None, ge=1e-8, le=0.1, description="relative tolerance of the energies; time samples chosen per placement"
     )
     reverse: bool | None = None
+    cycle: str | None = Field(
+        None, description="a built-in cycle name or a cycle TOML file (relative to the study file) instead of one move"
+    )
+    time_scale: float | None = Field(None, gt=0, le=1e3, description="multiply the cycle's segment times and dwells")
 
     def given(self) -> dict[str, Any]:
-        """The options given, by their study-file name (without ``case``)."""
-        return {k: v for k, v in self.model_dump(exclude={"case", "rtol"}).items() if v is not None}
+        """The task options given, by their study-file name (not ``case``, ``rtol``, ``cycle``)."""
+        return {k: v for k, v in self.model_dump(exclude={"case", "rtol", "cycle"}).items() if v is not None}
 
 
 class StudyFile(ValidatedModel):
@@ -183,6 +191,7 @@ class Study:
     axes: tuple[Axis, ...]
     keep_maps: bool
     block: int | None
+    cycle: CycleTask | None = None
 
     @property
     def dims(self) -> list[str]:
@@ -218,14 +227,42 @@ class Study:
             raise InputError(f"study.task: robot {self.robot!r} has no case to take defaults from; give L and T")
         return cases[self.task.case or next(iter(cases))].task() if cases else SegmentTask()
 
-    def task_for(self, settings: dict[str, Any]) -> SegmentTask:
-        """The design's task: the case's task with the [task] options, then the design's."""
+    def task_for(self, settings: dict[str, Any]) -> SegmentTask | CycleTask:
+        """The design's task: the case's task (or the cycle) with the [task] options, then the design's."""
         options = self.task.given() | {k: v for k, v in settings.items() if k in TASK_OPTIONS}
+        if self.cycle is not None:
+            return self._cycle_for(options)
+        if "time_scale" in options:
+            raise InputError("time_scale: scales a cycle; give study.task.cycle, or set T")
         base = self.base_task
         law = base.law.model_dump() | {TASK_OPTIONS[k][1]: v for k, v in options.items()
                                        if k in ("T", "accel", "decel", "law")}  # fmt: skip
         top = {TASK_OPTIONS[k][1]: v for k, v in options.items() if k in ("L", "space", "samples", "reverse")}
         return SegmentTask(**(base.model_dump() | top | {"law": MotionLaw(**law)}))
+
+
+    def _cycle_for(self, options: dict[str, Any]) -> CycleTask:
+        """The study's cycle with the options that apply to a cycle (:data:`CYCLE_OPTIONS`)."""
+        other = [k for k in options if k not in CYCLE_OPTIONS]
+        if other:
+            raise InputError(f"{other[0]}: not with a cycle, whose moves set their own; "
+                             f"with study.task.cycle give {', '.join(CYCLE_OPTIONS)}")  # fmt: skip
+        cycle = self.cycle.with_motion(options.get("law"), options.get("space"))
+        if "time_scale" in options:
+            cycle = cycle.scaled(options["time_scale"])
+        if "samples" in options:
+            cycle = CycleTask(**(cycle.model_dump() | {"n_samples": options["samples"]}))
+        return cycle
+
+
+def samples_per_placement(task: SegmentTask | CycleTask) -> int:
+    """Time samples of one placement: the segment's, or the cycle's per move times its moves."""
+    return task.n_samples * (len(task.moves) if isinstance(task, CycleTask) else 1)
+
+
+def spaces_of(task: SegmentTask | CycleTask) -> set[str]:
+    """The planning spaces a task uses (a cycle: those of its moves)."""
+    return {m.space for m in task.moves} if isinstance(task, CycleTask) else {task.space}
 
 
 # --- reading a study file ---------------------------------------------------------------------------
@@ -236,12 +273,13 @@ def load_study(path: str | Path) -> Study:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"study file {path}: not found")
-    return parse_study(path.read_text())
+    return parse_study(path.read_text(), path.parent)
 
 
-def parse_study(text: str) -> Study:
+def parse_study(text: str, folder: Path | None = None) -> Study:
     """Validate study-file text (see :func:`load_study`): types, ranges, and each axis value
-    applied alone to the robot and the task, so that bad values fail before any computation."""
+    applied alone to the robot and the task, so that bad values fail before any computation.
+    A cycle file is looked for relative to ``folder`` (the study file's), else the working folder."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -250,10 +288,21 @@ def parse_study(text: str) -> Study:
     placements = _placements(spec.placements)
     axes = tuple(_axis(key, values) for key, values in spec.design.items())
     _check_names(axes)
+    cycle = None
+    if spec.task.cycle is not None:
+        try:
+            cycle = CycleTask.find(spec.task.cycle, folder)
+        except InputError as exc:
+            raise InputError(f"study.task.cycle: {exc}") from None
+    if cycle is not None and spec.task.case is not None:
+        raise InputError("study.task.case: a case's task is one move; not with study.task.cycle")
     study = Study(text, spec.robot, spec.variant, spec.task, placements, spec.reference, axes,
-                  spec.keep_maps, spec.block)  # fmt: skip
+                  spec.keep_maps, spec.block, cycle)  # fmt: skip
     study.robot_for({})
-    study.task_for({})
+    try:
+        study.task_for({})
+    except InputError as exc:  # the option's own message names it without its table
+        raise InputError(str(exc) if str(exc).startswith("study.") else f"study.task.{exc}") from None
     for axis in axes:
         for entry, label in zip(axis.values, axis.labels):
             try:
@@ -266,10 +315,10 @@ def parse_study(text: str) -> Study:
     if spec.task.rtol is not None:
         clash = "study.task.samples" if spec.task.samples is not None else \
             "study.design.samples" if "samples" in spec.design else \
-            "study.placements.optimize" if placements.optimize else None  # fmt: skip
+            "study.placements.optimize" if placements.optimize else \
+            "study.task.cycle" if cycle is not None else None  # fmt: skip
         if clash:
-            raise InputError(f"study.task.rtol: the samples are chosen by rtol; not with {clash} "
-                             "(the optimiser uses a fixed count)")  # fmt: skip
+            raise InputError(f"study.task.rtol: chooses the samples of single moves over a grid; not with {clash}")
     if spec.keep_maps and placements.optimize:
         raise InputError("study.keep_maps = true: maps exist only for a grid of placements, not with optimize = true")
     return study
@@ -451,7 +500,7 @@ def block_shape(study: Study) -> tuple[int, ...]:
     if study.block is not None:
         target = study.block
     else:
-        per_design = study.task_for({}).n_samples * (
+        per_design = samples_per_placement(study.task_for({})) * (
             1 if study.placements.optimize else math.prod(np.size(v) for v in study.placements.grid.values()))
         target = min(BLOCK_WORK // per_design, -(-study.n_designs // MIN_BLOCKS), BLOCK_DESIGNS_MAX)
     target = max(1, target)
@@ -594,7 +643,9 @@ def open_store(path: Path, study: Study, restart: bool = False) -> None:
             shutil.rmtree(path)
         else:
             attrs = zarr.open_group(path, mode="r").attrs
-            if attrs["study_file"] != study.text or attrs.get("taskenergy") != __version__:
+            same = attrs["study_file"] == study.text and attrs.get("cycle_definition") == study_attrs(study).get(
+                "cycle_definition")  # a cycle file edited since
+            if not same or attrs.get("taskenergy") != __version__:
                 raise InputError(f"--out {path}: holds a different study (or one made by taskenergy "
                                  f"{attrs.get('taskenergy')}); use --restart to start over, or another --out")  # fmt: skip
             return
@@ -667,8 +718,8 @@ def warm_kernels(study: Study) -> None:
     p = study.placements
     where = {k: (lo + hi) / 2 for k, (lo, hi) in p.bounds.items()} | p.fixed if p.optimize else \
         dict(zip(("d", "phi", "theta", "z"), (float(v[0]) for v in Grid.build(**p.grid).placement(0, 1))))
-    spaces = {study.task_for(entry).space for axis in study.axes for entry in axis.values}
-    for space in sorted(spaces | {study.task_for({}).space}):
+    spaces = set().union(*(spaces_of(study.task_for(entry)) for axis in study.axes for entry in axis.values))
+    for space in sorted(spaces | spaces_of(study.task_for({}))):
         task = study.task_for({"space": space, "samples": 8})
         task_energy(study.robot_for({}), task, *(np.array([where[k]]) for k in ("d", "phi", "theta", "z")))
 
