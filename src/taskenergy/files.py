@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from .errors import InputError
+
+if TYPE_CHECKING:  # imported where a map is read: checking a path needs no xarray
+    import xarray as xr
 
 
 def check_output_dir(path: Path, option: str) -> None:
@@ -61,6 +63,8 @@ def save_map(ds: xr.Dataset, path: str | Path) -> Path:
 
 def load_map(path: str | Path) -> xr.Dataset:
     """Read a map written by :func:`save_map`."""
+    import xarray as xr
+
     ds = xr.load_dataset(path, engine="scipy")
     for name, da in ds.data_vars.items():
         if da.attrs.get("dtype") == "bool":

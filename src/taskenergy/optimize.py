@@ -12,11 +12,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import xarray as xr
-from scipy.optimize import differential_evolution, minimize
 
 from .errors import InputError
 from .indexes import trajectory_energy_index
@@ -25,6 +23,9 @@ from .provenance import map_attrs
 from .cycles import task_energy
 from .robots.base import RobotModel
 from .tasks import PLACEMENT_VARIABLES, SegmentTask
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 #: Timing variables the optimiser may free besides the placement.
 TIMING_VARIABLES = {"T": ("s", 1e-3, 1e3), "accel_fraction": ("-", 1e-3, 0.5)}
@@ -219,6 +220,8 @@ def optimize_placement(
     lo = np.array([bounds[k][0] for k in names])
     hi = np.array([bounds[k][1] for k in names])
     ev = Evaluator(robot, task, names, fixed, measure, objective)
+    from scipy.optimize import differential_evolution, minimize  # here: the other commands need no scipy
+
     de = differential_evolution(
         ev.penalised, list(zip(lo, hi)), seed=seed, popsize=popsize, maxiter=generations,
         callback=generation, vectorized=True, updating="deferred", polish=False, tol=1e-6, init="sobol",
@@ -298,5 +301,7 @@ def pareto_front(
     data = {k: ("T", np.array([r[k] for r in rows]), {"units": units[k]}) for k in keys}
     data["energy"] = ("T", np.array([r["energy"] for r in rows]), {"units": "J", "long_name": "minimum energy"})
     data["evaluations"] = ("T", np.array([r["evaluations"] for r in rows]))
+    import xarray as xr
+
     return xr.Dataset(data, coords={"T": ("T", np.asarray(T_values, float), {"units": "s"})},
                       attrs=map_attrs(robot, task) | {"free_accel": int(free_accel), "seed": seed})  # fmt: skip

@@ -12,10 +12,9 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS
 from .errors import InputError
@@ -26,6 +25,9 @@ from .pipeline import hold_energy, run_pipeline
 from .provenance import map_attrs
 from .sampling import START_SAMPLES, Refinement, refine
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
+
+if TYPE_CHECKING:  # imported where a Dataset is made: a trajectory needs no xarray
+    import xarray as xr
 
 #: Order of the map dimensions when several placement variables vary.
 DIM_ORDER = ("phi", "z", "d", "theta")
@@ -286,6 +288,8 @@ def energy_map(
         "n_points": n, "n_infeasible": int(n - res.feasible.sum()),
         "n_over_limits": int((res.feasible & ~res.within_limits).sum()),
     }  # fmt: skip
+    import xarray as xr
+
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
