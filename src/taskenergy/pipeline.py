@@ -150,21 +150,23 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
             qd_lim, tau_lim = _limit_at_rest(b, j, k, nb, nb2, K_r[j])
             if np.isnan(qd_lim):
                 continue
-            old = _integrands(b[1, j, k], b[2, j, k], b[3, j, k], b[4, j, k], b[5, j, k], c)
-            tau_f = b[5, j, k] + tau_lim - b[3, j, k]
-            new = _integrands(qd_lim, b[2, j, k], tau_lim, b[4, j, k], tau_f, c)
-            wk = w[k]
-            ee += wk * (new[0] - old[0])
-            ec += wk * (new[1] - old[1])
-            er += wk * (new[2] - old[2])
-            bus[k] += new[0] - old[0]
-            cu += wk * (new[3] - old[3])
-            fr += wk * (new[4] - old[4])
-            gr += wk * (new[5] - old[5])
-            kin += wk * (new[6] - old[6])
-            gear += wk * (new[7] - old[7])
-            drv += wk * (new[8] - old[8])
-            emf += wk * (new[9] - old[9])
+            # the end sample's integrands out (m = 0), its limit's in (m = 1): one call site, compiled once
+            for m in range(2):
+                qd_m, tau_m = (b[1, j, k], b[3, j, k]) if m == 0 else (qd_lim, tau_lim)
+                v = _integrands(qd_m, b[2, j, k], tau_m, b[4, j, k], b[5, j, k] + tau_m - b[3, j, k], c)
+                sign = 2.0 * m - 1.0
+                sw = sign * w[k]
+                ee += sw * v[0]
+                ec += sw * v[1]
+                er += sw * v[2]
+                bus[k] += sign * v[0]
+                cu += sw * v[3]
+                fr += sw * v[4]
+                gr += sw * v[5]
+                kin += sw * v[6]
+                gear += sw * v[7]
+                drv += sw * v[8]
+                emf += sw * v[9]
         # element-wise: numba drops tuple-target stores into arrays unpacked from a tuple
         E_c[a, j] = ec
         E_r[a, j] = er
@@ -180,6 +182,15 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
     E_bus[a, 1] = bus_r
     for m, value in enumerate((cu, fr, gr, kin, gear, drv, emf)):
         parts[a, m] = value
+
+
+@kernel
+def _copy_rows(src, dst):
+    """dst[:] = src for (m, n) arrays, element by element: an array assignment compiles numba's
+    shape-mismatch error message, seconds of first-run compile for one copy."""
+    for i in range(src.shape[0]):
+        for k in range(src.shape[1]):
+            dst[i, k] = src[i, k]
 
 
 @routine
@@ -219,7 +230,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
             continue
         _trajectory_energy(b, w, dr, res, scratch, a)
         if store:
-            pos[a] = path[0]
+            _copy_rows(path[0], pos[a])
             _store_history(b, dr, hist, a)
 
 
@@ -258,7 +269,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos):
             continue
         _trajectory_energy(b, w, dr, res, scratch, a)
         if store:
-            pos[a] = p
+            _copy_rows(p, pos[a])
             _store_history(b, dr, hist, a)
 
 
