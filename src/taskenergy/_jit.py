@@ -51,7 +51,15 @@ def is_cached(module: str) -> bool:
 # writes 18 joint rows, far more.  The checks run once per loop entry (one
 # trajectory), not per sample, so a higher limit costs nothing measurable and
 # lets the per-sample loops run 4 samples per instruction (AVX2).
-for _option in ("-runtime-memory-check-threshold=512", "-vectorize-memory-check-threshold=512"):
+# Without ``-hoist-runtime-checks=false`` LLVM widens the checks of a loop over
+# samples nested in a loop over joints to the rows of all joints at once:
+# rows j and j + 1 of two buffers then "overlap", the check fails on every
+# trajectory and the scalar copy of the loop runs (the Par4 hook: 2.5x slower).
+for _option in (
+    "-runtime-memory-check-threshold=512",
+    "-vectorize-memory-check-threshold=512",
+    "-hoist-runtime-checks=false",
+):
     llvm.set_option("taskenergy", _option)
 
 _FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
