@@ -160,21 +160,27 @@ def joint_angle(I, L, K, printed_arcsin, with_angle):
 
     Where I <= 0 (the platform below the motor) t is evaluated as the equal
     (K + L) / (sqrt(Delta) - I), which does not lose precision where K ~ L.
+    With t = u / v (u, v the numerator and denominator of that form), cos q
+    = (1 - t^2) / (1 + t^2) = (v^2 - u^2) / (v^2 + u^2) and sin q = 2 t /
+    (1 + t^2) = 2 u v / (v^2 + u^2): one division and no transcendental call
+    (docs/model-notes.md, Par4 section 2), finite also where v = 0 (q = pi).
 
-    Returns (q, cos q, sin q); cos q and sin q come from t without further
-    transcendental calls, q itself only if ``with_angle`` (else 0).  Where
-    Delta < 0 (out of reach) the square root makes all three NaN.
+    Returns (q, cos q, sin q); q itself only if ``with_angle`` (else 0).
+    Where Delta < 0 (out of reach) the square root makes all three NaN.
     """
     root = np.sqrt(I * I - K * K + L * L)
     # the same root of (K - L) t^2 + 2 I t + (K + L) = 0 written without cancellation
-    t = (K + L) / (root - I) if I <= 0.0 else (-I - root) / (K - L)
+    below = I <= 0.0
+    u = K + L if below else -I - root
+    v = root - I if below else K - L
     if printed_arcsin:
+        t = u / v
         r = np.sqrt(1.0 - t * t)  # NaN where |t| > 1: arcsin undefined
         q = 2.0 * np.arcsin(t) if with_angle else 0.0 * r
         return q, 1.0 - 2.0 * t * t + 0.0 * r, 2.0 * t * r
-    w = 1.0 / (1.0 + t * t)
-    q = 2.0 * np.arctan(t) if with_angle else 0.0 * t
-    return q, (1.0 - t * t) * w, 2.0 * t * w
+    w = 1.0 / (v * v + u * u)
+    q = 2.0 * np.arctan(u / v) if with_angle else 0.0 * w
+    return q, (v * v - u * u) * w, 2.0 * u * v * w
 
 
 @kernel
@@ -191,12 +197,16 @@ def actuation_jacobian(cq, sq, M, N, dz, sx, sy, r_u):
     With e_r = (sx, sy, 0)/sqrt(2), the motor axis u = e_z x e_r and the upper
     arm r_u,i = r_u (cos q e_r - sin q e_z), the triple product equals
     r_l . (u x r_u,i) = r_l . dA_i/dq.  Returns it and r_l,i = B_i - A_i [m].
+
+    With r_l,i = (M, N, dz) - r_u (cos q e_r - sin q e_z) and |e_r| = 1 the
+    r_u^2 terms cancel: J_q,ii = -r_u (sin q (M, N) . e_r + cos q dz), which
+    is evaluated so (fewer operations, and not after r_l,i).
     """
     erx, ery = sx / SQRT2, sy / SQRT2
     rlx = M - r_u * cq * erx
     rly = N - r_u * cq * ery
     rlz = dz + r_u * sq
-    jq = r_u * (-sq * (rlx * erx + rly * ery) - cq * rlz)
+    jq = -r_u * (sq * (M * erx + N * ery) + cq * dz)
     return jq, rlx, rly, rlz
 
 
@@ -303,11 +313,11 @@ def _inverse_transposed(
     c2, c1, c0 = a20 * a33 - a30 * a23, a20 * a32 - a30 * a22, a20 * a31 - a30 * a21
     det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
     r = 1.0 / det
-    norms = (
-        np.sqrt(a00 * a00 + a10 * a10 + a20 * a20 + a30 * a30)
-        * np.sqrt(a01 * a01 + a11 * a11 + a21 * a21 + a31 * a31)
-        * np.sqrt(a02 * a02 + a12 * a12 + a22 * a22 + a32 * a32)
-        * np.sqrt(a03 * a03 + a13 * a13 + a23 * a23 + a33 * a33)
+    norms = np.sqrt(  # one square root of the product of the squared norms, not four
+        (a00 * a00 + a10 * a10 + a20 * a20 + a30 * a30)
+        * (a01 * a01 + a11 * a11 + a21 * a21 + a31 * a31)
+        * (a02 * a02 + a12 * a12 + a22 * a22 + a32 * a32)
+        * (a03 * a03 + a13 * a13 + a23 * a23 + a33 * a33)
     )
     return (
         (a11 * c5 - a12 * c4 + a13 * c3) * r, (-a10 * c5 + a12 * c2 - a13 * c1) * r,
