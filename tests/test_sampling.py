@@ -9,7 +9,7 @@ import pytest
 from taskenergy.cases import cases_for
 from taskenergy.errors import InputError
 from taskenergy.robots import get_robot
-from taskenergy.sampling import START_SAMPLES, refine
+from taskenergy.sampling import MIN_SAMPLES, refine, start_samples
 from taskenergy.sweep import energy_map, simulate
 
 
@@ -27,8 +27,10 @@ def test_refinement_meets_rtol_on_known_integrals():
     kept = np.zeros_like(a)
 
     def evaluate(m, idx):
+        m += 1 - m % 2  # odd: every other node is the grid of twice the step
         e = np.array([_trapezoid(lambda t, k=k: np.exp(k * t), m) for k in a[idx]])
-        return np.stack([e, e]), e
+        e2 = np.array([_trapezoid(lambda t, k=k: np.exp(k * t), (m + 1) // 2) for k in a[idx]])
+        return np.stack([e, e]), np.stack([e2, e2]), e, m
 
     def keep(idx, e):
         kept[idx] = e
@@ -37,7 +39,7 @@ def test_refinement_meets_rtol_on_known_integrals():
     ref = refine(a.size, rtol, evaluate, keep)
     assert np.all(np.abs(kept - exact) / exact <= rtol)
     assert np.all(np.diff(ref.n_samples) >= 0) and ref.n_samples[-1] > ref.n_samples[0]
-    assert ref.n_samples[0] >= 2 * START_SAMPLES and np.all(ref.error_estimate <= rtol)
+    assert ref.n_samples[0] >= start_samples(rtol) and np.all(ref.error_estimate <= rtol)
 
 
 def test_par4_map_meets_rtol_against_a_10000_sample_reference():
@@ -51,7 +53,7 @@ def test_par4_map_meets_rtol_against_a_10000_sample_reference():
         assert float(np.nanmax(np.abs(ds[name] - reference[name]) / scale)) <= 1e-3, name
     assert bool((ds.feasible == reference.feasible).all())
     assert ds.attrs["rtol"] == 1e-3 and ds.attrs["error_estimate"] <= 1e-3
-    assert int(ds.n_samples.max()) == ds.attrs["n_samples"] and int(ds.n_samples.min()) >= 2 * START_SAMPLES
+    assert int(ds.n_samples.max()) == ds.attrs["n_samples"] and int(ds.n_samples.min()) >= MIN_SAMPLES
 
 
 def test_a_trajectory_chooses_its_samples():

@@ -36,7 +36,7 @@ from .optimize import MEASURES, OBJECTIVES, TIMING_VARIABLES
 from .parallel import set_threads
 from .provenance import comment_lines, flat, provenance, task_record
 from .robots import RobotModel, get_robot, robot_names
-from .sampling import MAX_SAMPLES, START_SAMPLES
+from .sampling import MAX_SAMPLES
 from .summary import extrema, tei_summary
 from .sweep import check_memory, energy_map, simulate
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
@@ -611,7 +611,7 @@ def map_(
     if rtol is not None:
         _say(f"time samples chosen per placement for rtol {rtol:g}: {ds.attrs['n_samples_min']} .. "
              f"{ds.attrs['n_samples']} ({ds.attrs['n_refined']} placements refined beyond "
-             f"{2 * START_SAMPLES}); largest estimated error {ds.attrs['error_estimate']:.2g}")  # fmt: skip
+             f"the first pass's {ds.attrs['n_samples_start']}); largest estimated error {ds.attrs['error_estimate']:.2g}")  # fmt: skip
         if ds.attrs["n_unconverged"]:
             _say(f"{ds.attrs['n_unconverged']} placements did not reach rtol within {MAX_SAMPLES} samples "
                  "(paths close to a singularity; variable error_estimate)", "yellow")  # fmt: skip

@@ -182,8 +182,11 @@ def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z) -> Cycle
     return CycleEnergy(EnergyArrays.in_sequence(parts), moves, dwells)
 
 
-def task_energy(robot: RobotModel, task: SegmentTask | CycleTask, d, phi, theta, z) -> EnergyArrays:
-    """Energies of a segment task or a whole cycle placed at each (d, phi, theta, z)."""
+def task_energy(
+    robot: RobotModel, task: SegmentTask | CycleTask, d, phi, theta, z, coarse: bool = False
+) -> EnergyArrays:
+    """Energies of a segment task or a whole cycle placed at each (d, phi, theta, z); ``coarse``
+    as for :func:`~taskenergy.pipeline.run_segment` (segments only)."""
     if isinstance(task, CycleTask):
         return cycle_energy(robot, task, d, phi, theta, z).total
-    return run_pipeline(robot, task, d, phi, theta, z).energy
+    return run_pipeline(robot, task, d, phi, theta, z, coarse=coarse).energy

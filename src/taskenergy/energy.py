@@ -101,6 +101,9 @@ class EnergyArrays:
     tau_sq : (n, n_joints) [N^2 m^2 s] integral of the squared rigid-body joint
         torque (tau without joint friction), for :func:`torque_index`.
     feasible : (n,) bool; infeasible rows are NaN.
+    coarse : (n, 4) [J] with twice the time step (for the error estimate,
+        :mod:`taskenergy.sampling`): E_c and E_r summed over the motors, the
+        bus's E_c and E_r; (n, 0) when not computed.
     """
 
     E_c: np.ndarray
@@ -113,6 +116,7 @@ class EnergyArrays:
     peak_current: np.ndarray
     feasible: np.ndarray
     tau_sq: np.ndarray
+    coarse: np.ndarray
 
     def drawn(self, regeneration: str) -> np.ndarray:
         """The energy the drives draw [J], shape (n,), under a regeneration mode.
@@ -142,8 +146,14 @@ class EnergyArrays:
             add("E_c"), add("E_e"), add("E_r"), add("E_bus_c"), add("E_bus_r"),
             {k: sum(p.breakdown[k] for p in parts) for k in parts[0].breakdown},
             peak("peak_torque"), peak("peak_current"),
-            np.logical_and.reduce([p.feasible for p in parts]), add("tau_sq"),
+            np.logical_and.reduce([p.feasible for p in parts]), add("tau_sq"), add("coarse"),
         )  # fmt: skip
+
+    def drawn_coarse(self, regeneration: str) -> np.ndarray:
+        """The (drawn, E_c, E_e, E_r) totals [J], shape (4, n), with twice the time step."""
+        c, r = self.coarse[:, 0], self.coarse[:, 1]
+        drawn = {"none": c, "per_axis": c - r, "shared_bus": self.coarse[:, 2]}[regeneration]
+        return np.stack([drawn, c, c - r, r])
 
     def torque_index(self, duration: float) -> np.ndarray:
         """Gravity-aware torque index [N m], (n,): the RMS rigid-body joint torque over ``duration`` [s],

@@ -74,23 +74,45 @@ class MotionLaw(ValidatedModel):
         trapezoidal rule integrates every phase separately and stays second
         order although the acceleration jumps.
         """
+        parts = []
+        for (a, b), m in zip(self.phases(), self._counts(n_samples)):
+            t = np.linspace(a, b, m)
+            s, sd, _ = self.profile(t)
+            eps = 1e-9 * (b - a)
+            _, _, sdd = self.profile(np.clip(t, a + eps, b - eps))  # one-sided inside the phase
+            parts.append((t, s, sd, sdd, _trapezoid_weights(t)))
+        return Samples(*(np.concatenate(arrays) for arrays in zip(*parts)))
+
+    def _counts(self, n_samples: int) -> np.ndarray:
+        """Nodes per phase (of :meth:`phases`) of :meth:`sample`: about in proportion to the duration."""
         phases = self.phases()
         lengths = np.array([b - a for a, b in phases])
         counts = np.maximum(2, np.round(n_samples * lengths / self.T).astype(int))
         counts[np.argmax(counts)] += n_samples - counts.sum()
         if counts.min() < 2:
             raise InputError(f"task.n_samples = {n_samples}: need at least {2 * len(phases)} for this law")
+        return counts
+
+    def embedded_samples(self, n_samples: int) -> int:
+        """The fewest samples >= ``n_samples`` whose every phase has an even number of steps, so
+        that every other node of :meth:`sample` is a grid of twice the step (:meth:`coarse_weights`)."""
+        n = max(n_samples, 3 * len(self.phases()))
+        while np.any(self._counts(n) % 2 == 0):
+            n += 1
+        return n
+
+    def coarse_weights(self, n_samples: int) -> np.ndarray:
+        """Trapezoidal weights [s], shape (n_samples,), of every other node of :meth:`sample`'s
+        grid, phase by phase (zero on the nodes left out): the same integrals with twice the step,
+        for the error estimate of :mod:`taskenergy.sampling`.  Needs :meth:`embedded_samples`."""
         parts = []
-        for (a, b), m in zip(phases, counts):
-            t = np.linspace(a, b, m)
-            s, sd, _ = self.profile(t)
-            eps = 1e-9 * (b - a)
-            _, _, sdd = self.profile(np.clip(t, a + eps, b - eps))  # one-sided inside the phase
+        for (a, b), m in zip(self.phases(), self._counts(n_samples)):
+            if m % 2 == 0:
+                raise ValueError(f"n_samples = {n_samples}: a phase has an odd number of steps; see embedded_samples")
             w = np.zeros(m)
-            w[:-1] += np.diff(t) / 2
-            w[1:] += np.diff(t) / 2
-            parts.append((t, s, sd, sdd, w))
-        return Samples(*(np.concatenate(arrays) for arrays in zip(*parts)))
+            w[::2] = _trapezoid_weights(np.linspace(a, b, m)[::2])
+            parts.append(w)
+        return np.concatenate(parts)
 
     def time_grid(self, n_samples: int) -> np.ndarray:
         """Time samples [s], shape (n_samples,), from 0 to T (see :meth:`sample`)."""
@@ -105,6 +127,14 @@ class MotionLaw(ValidatedModel):
         return trapezoidal_profile(
             t, self.T, self.accel_fraction * self.T, self.decel_fraction * self.T
         )
+
+
+def _trapezoid_weights(t: np.ndarray) -> np.ndarray:
+    """Weights [s] of the trapezoidal rule on the nodes t (m,) [s]."""
+    w = np.zeros(t.size)
+    w[:-1] += np.diff(t) / 2
+    w[1:] += np.diff(t) / 2
+    return w
 
 
 def trapezoidal_profile(

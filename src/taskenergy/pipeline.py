@@ -105,23 +105,26 @@ def _limit_at_rest(b, j, k, nb, nb2, Kr):
 
 
 @routine
-def _trajectory_energy(b, w, dr, res, scratch, a):
+def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
 
     b : (6, n_joints, n) joint histories from the robot hook; w : (n,)
-    trapezoidal weights; dr : drive constants (K_r, eta_r, gear_printed, I_m,
-    f_v, f_s, K_t, K_e, R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus,
-    parts, peak_tau, peak_i, tau_sq) result rows to fill; scratch : (3, n) for the
+    trapezoidal weights; w2 : (n,) those of every other node (twice the step,
+    :meth:`MotionLaw.coarse_weights`, or zeros), for the error estimate;
+    dr : drive constants (K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e,
+    R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus, parts,
+    peak_tau, peak_i, tau_sq, coarse) result rows to fill, coarse (n, 4) the sums
+    of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (3, n) for the
     summed power of all drives, |tau| and |i|.  Joint by joint along the
     samples, the sums in registers and the peaks taken afterwards, so that
     the loop over samples vectorises; then the end samples at rest are
     replaced by their one-sided limits (:func:`_limit_at_rest`).
     """
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
-    E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq = res
+    E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, coarse = res
     n_j, n_t = b.shape[1], b.shape[2]
     bus, abs_tau, abs_i = scratch[0, :n_t], scratch[1, :n_t], scratch[2, :n_t]
-    cu = fr = gr = kin = gear = drv = emf = 0.0
+    cu = fr = gr = kin = gear = drv = emf = ec2 = er2 = 0.0
     bus[:] = 0.0
     for j in range(n_j):
         ec = er = ee = sq = 0.0
@@ -135,6 +138,8 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
             ec += wk * P_c
             er += wk * P_r
             ee += wk * P
+            ec2 += w2[k] * P_c
+            er2 += w2[k] * P_r
             bus[k] += P
             cu += wk * copper
             fr += wk * fric
@@ -159,6 +164,8 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
                 ee += sw * v[0]
                 ec += sw * v[1]
                 er += sw * v[2]
+                ec2 += sign * w2[k] * v[1]
+                er2 += sign * w2[k] * v[2]
                 bus[k] += sign * v[0]
                 cu += sw * v[3]
                 fr += sw * v[4]
@@ -174,12 +181,18 @@ def _trajectory_energy(b, w, dr, res, scratch, a):
         tau_sq[a, j] = sq
         peak_tau[a, j] = peak(abs_tau)
         peak_i[a, j] = peak(abs_i)
-    bus_c = bus_r = 0.0
+    bus_c = bus_r = bus_c2 = bus_r2 = 0.0
     for k in range(n_t):
         bus_c += w[k] * max(bus[k], 0.0)
         bus_r += w[k] * max(-bus[k], 0.0)
+        bus_c2 += w2[k] * max(bus[k], 0.0)
+        bus_r2 += w2[k] * max(-bus[k], 0.0)
     E_bus[a, 0] = bus_c
     E_bus[a, 1] = bus_r
+    coarse[a, 0] = ec2
+    coarse[a, 1] = er2
+    coarse[a, 2] = bus_c2
+    coarse[a, 3] = bus_r2
     for m, value in enumerate((cu, fr, gr, kin, gear, drv, emf)):
         parts[a, m] = value
 
@@ -210,7 +223,7 @@ def _store_history(b, dr, hist, a):
 
 
 @kernel
-def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
+def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
     n_p, n_j, n_t = A.shape[0], res[0].shape[1], s.shape[0]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
@@ -228,7 +241,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, dr, res, scratch, a)
+        _trajectory_energy(b, w, w2, dr, res, scratch, a)
         if store:
             _copy_rows(path[0], pos[a])
             _store_history(b, dr, hist, a)
@@ -253,7 +266,7 @@ def joint_line(qA, qB, s, sd, sdd, a, path):
 
 
 @kernel
-def _joint_kernel(robot, qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos):
+def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
     n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
@@ -267,7 +280,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, dr, res, scratch, a)
+        _trajectory_energy(b, w, w2, dr, res, scratch, a)
         if store:
             _copy_rows(p, pos[a])
             _store_history(b, dr, hist, a)
@@ -303,24 +316,29 @@ def run_pipeline(
     theta: np.ndarray,
     z: np.ndarray,
     history: bool = False,
+    coarse: bool = False,
 ) -> PipelineResult:
     """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,)."""
-    return run_segment(robot, task, *task.endpoints(d, phi, theta, z), history=history)
+    return run_segment(robot, task, *task.endpoints(d, phi, theta, z), history=history, coarse=coarse)
 
 
 def run_segment(
-    robot: RobotModel, task: SegmentTask, A: np.ndarray, B: np.ndarray, history: bool = False
+    robot: RobotModel, task: SegmentTask, A: np.ndarray, B: np.ndarray, history: bool = False,
+    coarse: bool = False,
 ) -> PipelineResult:
     """Energy of rest-to-rest moves from A to B, each (n, 3) [m], with the law of ``task``.
 
-    ``task.L`` is not used: the length is |B - A| (zero for a dwell at rest).
+    ``task.L`` is not used: the length is |B - A| (zero for a dwell at rest).  With ``coarse``
+    (``task.n_samples`` from :meth:`MotionLaw.embedded_samples`) the energies are also
+    integrated with twice the step, into ``energy.coarse``.
     """
     t, s, sd, sdd, w = task.law.sample(task.n_samples)
+    w2 = task.law.coarse_weights(task.n_samples) if coarse else np.zeros(t.size)
     n, n_j = A.shape[0], robot.n_joints
     E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))
     E_bus, parts = np.zeros((n, 2)), np.zeros((n, N_PARTS))
     peak_tau, peak_i, tau_sq = np.zeros((n, n_j)), np.zeros((n, n_j)), np.zeros((n, n_j))
-    res = (E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq)
+    res = (E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, np.zeros((n, 4)))
     ok = np.zeros(n, dtype=np.bool_)
     hist = np.zeros((n, t.size, len(HISTORY), n_j) if history else (0, 0, 0, 0))
     pos = np.zeros((n, 3, t.size) if history else (0, 3, 0))
@@ -334,14 +352,14 @@ def run_segment(
         compiled, ends = _operational_kernel, (A, B)
 
     def block(rows: slice) -> None:
-        compiled(k, ends[0][rows], ends[1][rows], s, sd, sdd, w, dr, tuple(r[rows] for r in res), ok[rows],
+        compiled(k, ends[0][rows], ends[1][rows], s, sd, sdd, w, w2, dr, tuple(r[rows] for r in res), ok[rows],
                  hist[rows], pos[rows])  # fmt: skip
 
     for_blocks(n, block)
     energy = EnergyArrays(
         E_c, E_e, E_r, E_bus[:, 0], E_bus[:, 1],
         {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])},
-        peak_tau, peak_i, ok, tau_sq,
+        peak_tau, peak_i, ok, tau_sq, res[-1] if coarse else np.zeros((n, 0)),
     )  # fmt: skip
     hists = {name: hist[:, :, m, :] for m, name in enumerate(HISTORY)} if history else {}
     if history:

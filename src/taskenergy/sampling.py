@@ -2,26 +2,26 @@
 
 The energies of Eq. 20 are integrals in time, computed by the trapezoidal
 rule on phase-wise uniform grids (:meth:`taskenergy.motion.MotionLaw.sample`),
-whose error falls as h^2.  Doubling the samples from m to 2m shrinks it by 4,
-so E_m - E_2m = 3 e_2m (Richardson).  The positive part in E_c and E_r puts
-kinks into the integrands wherever a motor's power changes sign, which makes
-the constant of h^2 jump between grids: measured on the Par4 and SCARA maps,
-|E_m - E_2m| / 3 underestimates the true error of E_2m by up to 1.5x, and the
-gearbox efficiency and the Coulomb friction switch with the power flow and
-the speed sign, which puts jumps into the integrand.  So the estimate kept is
-|E_m - E_2m| itself, three times the asymptotic one, and a placement is done
-when it is below ``SAFETY * rtol``.  Every placement starts at
-:data:`START_SAMPLES` and 2 x START_SAMPLES; those whose estimate, relative to
-the placement's energy, exceeds ``rtol`` for any reported total (drawn
-energy, E_c, E_e, E_r) are recomputed with twice the samples, and so on, up to
-:data:`MAX_SAMPLES`.  A placement keeps its finest result.  So a map pays
-about 48 samples per placement plus the refinement of the few placements
-that need it (paths that pass close to a singularity, where the joint speeds
-spike in a short time).
+whose error falls as h^2 (the rest end points enter with their one-sided
+limits, see :mod:`taskenergy.pipeline`).  The same kernel pass also
+integrates with every other node, twice the step
+(:meth:`~taskenergy.motion.MotionLaw.coarse_weights`): E_2h - E_h = 3 e_h
+(Richardson), an estimate that costs no extra dynamics.  The kinks where a
+motor's power changes sign inside a step make the constant of h^2 differ
+between the two grids, so the estimate kept is |E_2h - E_h| itself, three
+times the asymptotic one, and a placement is done when it is below
+``SAFETY * rtol`` for every reported total (drawn energy, E_c, E_e, E_r),
+relative to the placement's energy.  The first pass uses
+:func:`start_samples`, the count that meets rtol on typical moves of the
+papers' robots; the placements that do not meet it are recomputed with twice
+the samples, and so on, up to :data:`MAX_SAMPLES` (paths close to a
+singularity, where the joint speeds spike in a short time).  A placement
+keeps its finest result.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -33,19 +33,31 @@ from .errors import InputError
 #: Fraction of rtol the estimate must reach (margin for the integrand's jumps).
 SAFETY = 0.5
 
-#: First sample count, and the most a task may have.
-START_SAMPLES = 16
+#: Fewest samples of the first pass, and the most a task may have.
+MIN_SAMPLES = 33
 MAX_SAMPLES = 65_536
+
+#: Trapezoidal error constant: relative error ~ ERROR_CONSTANT / n^2 on the papers' maps
+#: (Par4 Case 1: 2.9e-4 at 100 samples, the largest of the map; SCARA poly3: 1e-4 to 1e-3).
+ERROR_CONSTANT = 3.0
+
+
+def start_samples(rtol: float) -> int:
+    """Samples of the first pass: the n with ERROR_CONSTANT / n^2 = rtol / 6 (the estimate's
+    factor 3 times the SAFETY margin 2), within [MIN_SAMPLES, MAX_SAMPLES]."""
+    return int(min(MAX_SAMPLES, max(MIN_SAMPLES, math.ceil(math.sqrt(6.0 * ERROR_CONSTANT / rtol)))))
 
 
 @dataclass(frozen=True)
 class Refinement:
     """Per placement: the samples of the kept result, shape (n,), and the estimated
-    relative error of its energies, shape (n,) (NaN where infeasible)."""
+    relative error of its energies, shape (n,) (NaN where infeasible); ``start``
+    the samples of the first pass."""
 
     n_samples: np.ndarray
     error_estimate: np.ndarray
     rtol: float
+    start: int
 
     def summary(self) -> dict[str, float | int | str]:
         """Scalar attributes: rtol, the largest estimate, the range of samples, how many
@@ -56,7 +68,8 @@ class Refinement:
             "error_estimate": float(err.max()) if err.size else float("nan"),
             "n_samples": int(self.n_samples.max()),
             "n_samples_min": int(self.n_samples.min()),
-            "n_refined": int((self.n_samples > 2 * START_SAMPLES).sum()),
+            "n_samples_start": self.start,
+            "n_refined": int((self.n_samples > self.start).sum()),
             "n_unconverged": int((err > SAFETY * self.rtol).sum()),
         }
 
@@ -68,10 +81,10 @@ def check_rtol(rtol: float) -> None:
 
 
 def richardson_error(coarse: np.ndarray, fine: np.ndarray) -> np.ndarray:
-    """Estimated relative error |E_m - E_2m| / scale of the fine energies (a bound
+    """Estimated relative error |E_2h - E_h| / scale of the fine energies (a bound
     three times the asymptotic Richardson estimate, see the module notes).
 
-    ``coarse``, ``fine`` : (k, n) energies [J] at m and 2m samples, row 0 the
+    ``coarse``, ``fine`` : (k, n) energies [J] with twice the step and with the step, row 0 the
     drawn energy and row 1 E_c; the scale is max(|energy|, |E_c|) of ``fine``.
     Returns (n,), the largest over the k energies; NaN where either is not finite.
     """
@@ -85,27 +98,27 @@ def richardson_error(coarse: np.ndarray, fine: np.ndarray) -> np.ndarray:
 def refine(
     n: int,
     rtol: float,
-    evaluate: Callable[[int, np.ndarray], tuple[np.ndarray, Any]],
+    evaluate: Callable[[int, np.ndarray], tuple[np.ndarray, np.ndarray, Any, int]],
     keep: Callable[[np.ndarray, Any], None],
 ) -> Refinement:
     """Refine the samples of ``n`` placements until each one's estimate is below SAFETY * rtol.
 
-    ``evaluate(m, idx)`` computes placements ``idx`` with ``m`` samples and
-    returns their (k, len(idx)) energies and a payload; ``keep(idx, payload)``
-    stores a payload as those placements' result (a later call overwrites).
+    ``evaluate(m, idx)`` computes placements ``idx`` with about ``m`` samples and
+    returns their (k, len(idx)) energies, the same with twice the step, a
+    payload and the samples it used; ``keep(idx, payload)`` stores a payload as
+    those placements' result (a later call overwrites).
     """
     check_rtol(rtol)
     idx = np.arange(n)
-    m = START_SAMPLES
-    prev, _ = evaluate(m, idx)
-    samples, error = np.full(n, 2 * m), np.full(n, np.nan)
+    m = start_samples(rtol)
+    samples, error, start = np.zeros(n, dtype=int), np.full(n, np.nan), 0
     while True:
-        m *= 2
-        cur, payload = evaluate(m, idx)
+        fine, coarse, payload, used = evaluate(m, idx)
         keep(idx, payload)
-        est = richardson_error(prev, cur)
-        samples[idx], error[idx] = m, est
+        est = richardson_error(coarse, fine)
+        samples[idx], error[idx] = used, est
         again = est > SAFETY * rtol  # NaN (infeasible) is not refined
         if not again.any() or 2 * m > MAX_SAMPLES:
-            return Refinement(samples, error, rtol)
-        idx, prev = idx[again], cur[:, again]
+            return Refinement(samples, error, rtol, start or used)
+        start = start or used
+        idx, m = idx[again], 2 * m

@@ -23,7 +23,7 @@ from .indexes import LeiForm, trajectory_energy_index
 from .cycles import task_energy
 from .pipeline import hold_energy, run_pipeline
 from .provenance import map_attrs
-from .sampling import START_SAMPLES, Refinement, refine
+from .sampling import Refinement, refine
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
 
 if TYPE_CHECKING:  # imported where a Dataset is made: a trajectory needs no xarray
@@ -52,7 +52,8 @@ class PlacementResults:
     [J, N m]; breakdown : dict of (n,) [J] (or empty); feasible : (n,) bool;
     within_limits : (n,) bool, peak torques and currents within the robot's limits;
     torque_index : (n,) [N m] the gravity-aware RMS rigid-body torque (:func:`~taskenergy.energy.torque_index`);
-    TEI : (n,) Trajectory Energy Index (or empty).
+    TEI : (n,) Trajectory Energy Index (or empty);
+    coarse : (n, 4) [J] energy, E_c, E_e, E_r with twice the time step (or empty).
     """
 
     energy: np.ndarray
@@ -66,6 +67,7 @@ class PlacementResults:
     within_limits: np.ndarray
     torque_index: np.ndarray
     TEI: np.ndarray
+    coarse: np.ndarray
 
 
 def evaluate_placements(
@@ -80,12 +82,14 @@ def evaluate_placements(
     lei: LeiForm = "sqrt",
     chunk: int = DEFAULT_CHUNK,
     progress: Callable[[int], None] | None = None,
+    coarse: bool = False,
 ) -> PlacementResults:
     """Energy and/or TEI of ``n`` placements, streamed in chunks.
 
     ``placement(start, stop)`` returns the (d, phi, theta, z) arrays, shape
     (stop - start,), of placements ``start`` to ``stop``; ``progress(k)`` is
-    called after each chunk with the number of placements done in it.
+    called after each chunk with the number of placements done in it;
+    ``coarse`` adds the energies with twice the time step (for :mod:`taskenergy.sampling`).
     Results not asked for are empty arrays.  A placement is feasible when
     every quantity computed for it is.
     """
@@ -95,7 +99,7 @@ def evaluate_placements(
         E_c_motor=np.empty((m, n_j)), peak_torque=np.empty((m, n_j)),
         breakdown={k: np.empty(m) for k in BREAKDOWN_TERMS} if breakdown else {},
         feasible=np.ones(n, dtype=bool), within_limits=np.ones(n, dtype=bool),
-        torque_index=np.empty(m), TEI=np.empty(n if tei else 0),
+        torque_index=np.empty(m), TEI=np.empty(n if tei else 0), coarse=np.empty((m if coarse else 0, 4)),
     )  # fmt: skip
     mode = robot.regeneration
     for start in range(0, n, chunk):
@@ -103,7 +107,7 @@ def evaluate_placements(
         s = slice(start, stop)
         where = placement(start, stop)
         if energy:
-            e = task_energy(robot, task, *where)
+            e = task_energy(robot, task, *where, coarse=coarse)
             out.energy[s] = e.drawn(mode)
             out.E_c[s] = e.E_c.sum(axis=1)
             out.E_e[s] = e.E_e.sum(axis=1)
@@ -113,6 +117,8 @@ def evaluate_placements(
             out.feasible[s] &= e.feasible
             out.within_limits[s] = within_limits(robot, e.peak_torque, e.peak_current)
             out.torque_index[s] = e.torque_index(task.law.T if isinstance(task, SegmentTask) else task.duration())
+            if coarse:
+                out.coarse[s] = e.drawn_coarse(mode).T
             for k, v in (e.breakdown_of(mode) if breakdown else {}).items():
                 out.breakdown[k][s] = v
         if tei:
@@ -304,11 +310,12 @@ def refined_placements(
     progress = kw.pop("progress", None)
     kept: list[PlacementResults] = []
 
-    def evaluate(m: int, idx: np.ndarray) -> tuple[np.ndarray, PlacementResults]:
-        report = progress if m == 2 * START_SAMPLES else None
+    def evaluate(m: int, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, PlacementResults, int]:
+        report = progress if not kept else None
+        m = task.law.embedded_samples(m)
         r = evaluate_placements(robot, task.model_copy(update={"n_samples": m}), lambda a, b: grid.at(idx[a:b]),
-                                idx.size, progress=report, **kw)  # fmt: skip
-        return np.stack([r.energy, r.E_c, r.E_e, r.E_r]), r
+                                idx.size, progress=report, coarse=True, **kw)  # fmt: skip
+        return np.stack([r.energy, r.E_c, r.E_e, r.E_r]), r.coarse.T, r, m
 
     def keep(idx: np.ndarray, r: PlacementResults) -> None:
         if not kept:
