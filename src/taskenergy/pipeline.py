@@ -117,8 +117,9 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (3, n) for the
     summed power of all drives, |tau| and |i|.  Joint by joint along the
     samples, the sums in registers and the peaks taken afterwards, so that
-    the loop over samples vectorises; then the end samples at rest are
-    replaced by their one-sided limits (:func:`_limit_at_rest`).
+    the loop over samples vectorises; the end samples at rest enter with their
+    one-sided limits (:func:`_limit_at_rest`), also in the peaks (the torque and
+    current an instant after the start and before the stop).
     """
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, coarse = res
@@ -130,6 +131,16 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
         ec = er = ee = sq = 0.0
         # constants in locals: loop-invariant for the compiler (no aliasing with scratch)
         c = (K_r[j], eta_r[j], gear_printed[j], I_m[j], f_v[j], f_s[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j])
+        # the end samples at rest enter with their one-sided limits (qd, tau, tau_friction)
+        ends = (0, n_t - 1)
+        held = ((b[1, j, 0], b[3, j, 0], b[5, j, 0]), (b[1, j, n_t - 1], b[3, j, n_t - 1], b[5, j, n_t - 1]))
+        for e, (k, nb, nb2) in enumerate(((0, min(1, n_t - 1), min(2, n_t - 1)),
+                                          (n_t - 1, max(n_t - 2, 0), max(n_t - 3, 0)))):  # fmt: skip
+            qd_lim, tau_lim = _limit_at_rest(b, j, k, nb, nb2, K_r[j])
+            if not np.isnan(qd_lim):
+                b[5, j, k] = held[e][2] + tau_lim - held[e][1]
+                b[3, j, k] = tau_lim
+                b[1, j, k] = qd_lim
         for k in range(n_t):
             wk = w[k]
             P, P_c, P_r, copper, fric, grav, kinetic, gearbox, driver, mismatch, rigid_sq, i = _integrands(
@@ -151,29 +162,10 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
             sq += wk * rigid_sq
             abs_tau[k] = abs(b[3, j, k])
             abs_i[k] = abs(i)
-        for k, nb, nb2 in ((0, min(1, n_t - 1), min(2, n_t - 1)), (n_t - 1, max(n_t - 2, 0), max(n_t - 3, 0))):
-            qd_lim, tau_lim = _limit_at_rest(b, j, k, nb, nb2, K_r[j])
-            if np.isnan(qd_lim):
-                continue
-            # the end sample's integrands out (m = 0), its limit's in (m = 1): one call site, compiled once
-            for m in range(2):
-                qd_m, tau_m = (b[1, j, k], b[3, j, k]) if m == 0 else (qd_lim, tau_lim)
-                v = _integrands(qd_m, b[2, j, k], tau_m, b[4, j, k], b[5, j, k] + tau_m - b[3, j, k], c)
-                sign = 2.0 * m - 1.0
-                sw = sign * w[k]
-                ee += sw * v[0]
-                ec += sw * v[1]
-                er += sw * v[2]
-                ec2 += sign * w2[k] * v[1]
-                er2 += sign * w2[k] * v[2]
-                bus[k] += sign * v[0]
-                cu += sw * v[3]
-                fr += sw * v[4]
-                gr += sw * v[5]
-                kin += sw * v[6]
-                gear += sw * v[7]
-                drv += sw * v[8]
-                emf += sw * v[9]
+        for e in range(2):  # the holding values back: the histories show the state at t = 0 and T
+            b[1, j, ends[e]] = held[e][0]
+            b[3, j, ends[e]] = held[e][1]
+            b[5, j, ends[e]] = held[e][2]
         # element-wise: numba drops tuple-target stores into arrays unpacked from a tuple
         E_c[a, j] = ec
         E_r[a, j] = er
