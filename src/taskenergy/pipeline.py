@@ -135,6 +135,20 @@ def _store_history(b, dr, hist, a):
 
 
 @kernel
+def operational_line(A, B, s, sd, sdd, a, path):
+    """Straight operational-space path of placement ``a`` from A[a] to B[a] (n, 3) [m] along the law s(t).
+
+    Writes path (3, 3, n_t): position, velocity, acceleration [m, m/s, m/s^2]; x, y, z rows.
+    """
+    for c in range(3):
+        dc = B[a, c] - A[a, c]
+        for k in range(s.shape[0]):
+            path[0, c, k] = A[a, c] + s[k] * dc
+            path[1, c, k] = sd[k] * dc
+            path[2, c, k] = sdd[k] * dc
+
+
+@kernel
 def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
     n_p, n_j, n_t = A.shape[0], res[0].shape[1], s.shape[0]
     store = hist.shape[0] > 0
@@ -143,12 +157,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, dr, res, ok, hist, pos):
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
     scratch = np.zeros((3, n_t))
     for a in range(n_p):
-        for c in range(3):
-            dc = B[a, c] - A[a, c]
-            for k in range(n_t):
-                path[0, c, k] = A[a, c] + s[k] * dc
-                path[1, c, k] = sd[k] * dc
-                path[2, c, k] = sdd[k] * dc
+        operational_line(A, B, s, sd, sdd, a, path)
         ok[a] = operational_trajectory(robot, path[0], path[1], path[2], work, b, store)
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)

@@ -36,6 +36,7 @@ from pydantic import Field
 
 from .._jit import kernel
 from ..drives import DriveArrays
+from ..sincos import sincos
 from .base import Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia
 
 Positive = Annotated[float, Field(gt=0)]
@@ -200,14 +201,16 @@ def inverse_kinematics_point(x, y, z, a1, a2, z0, elbow):
     (x, y) = R(theta_1) (a1 + a2 c2, a2 s2):  c1 = (k1 x + k2 y) / r^2,
     s1 = (k1 y - k2 x) / r^2 with k1 = a1 + a2 c2, k2 = a2 s2;  q3 = z0 - z.
 
-    Returns (c1, s1, c2, s2, q3) without transcendental calls but one sqrt;
-    NaN where |c2| > 1 (out of reach).
+    Returns (c1, s1, c2, s2, q3, inv_det) with inv_det = 1 / det J
+    (:func:`jacobian_det`) [1/m^2] for :func:`joint_velocity`: no library
+    call, one sqrt and two divisions; NaN where |c2| > 1 (out of reach).
     """
     r2 = x * x + y * y
     c2 = elbow_cosine(x, y, a1, a2)
     s2 = elbow * np.sqrt(1.0 - c2 * c2)
     k1, k2 = a1 + a2 * c2, a2 * s2
-    return (k1 * x + k2 * y) / r2, (k1 * y - k2 * x) / r2, c2, s2, z0 - z
+    inv_r2 = 1.0 / r2
+    return (k1 * x + k2 * y) * inv_r2, (k1 * y - k2 * x) * inv_r2, c2, s2, z0 - z, 1.0 / jacobian_det(s2, a1, a2)
 
 
 @kernel
@@ -223,17 +226,25 @@ def jacobian(c1, s1, c2, s2, a1, a2):
 
     Returns (J11, J12, J21, J22) = (-a1 s1 - a2 s12, -a2 s12, a1 c1 + a2 c12,
     a2 c12) [m]; the other entries are constants: J33 = -1 (q3 positive
-    downwards), J61 = J62 = 1, zero elsewhere.  det = a1 a2 s2.
+    downwards), J61 = J62 = 1, zero elsewhere.  det = a1 a2 s2 (:func:`jacobian_det`).
     """
     c12, s12 = c1 * c2 - s1 * s2, s1 * c2 + c1 * s2
     return -a1 * s1 - a2 * s12, -a2 * s12, a1 * c1 + a2 * c12, a2 * c12
 
 
 @kernel
-def joint_velocity(j11, j12, j21, j22, xd, yd, zd):
-    """qd = J^-1 pd [rad/s, rad/s, m/s]: SCARA paper, Eqs. 2 and 12 (the x, y, z rows of J)."""
-    det = j11 * j22 - j12 * j21
-    return (j22 * xd - j12 * yd) / det, (j11 * yd - j21 * xd) / det, -zd
+def jacobian_det(s2, a1, a2):
+    """det of the planar block of Eq. 12 (SCARA paper) [m^2]: J11 J22 - J12 J21 = a1 a2 s2."""
+    return a1 * a2 * s2
+
+
+@kernel
+def joint_velocity(j11, j12, j21, j22, inv_det, xd, yd, zd):
+    """qd = J^-1 pd [rad/s, rad/s, m/s]: SCARA paper, Eqs. 2 and 12 (the x, y, z rows of J).
+
+    ``inv_det`` is 1 / :func:`jacobian_det` [1/m^2].
+    """
+    return (j22 * xd - j12 * yd) * inv_det, (j11 * yd - j21 * xd) * inv_det, -zd
 
 
 @kernel
@@ -249,12 +260,13 @@ def jacobian_dot_qd(c1, s1, c2, s2, a1, a2, qd1, qd2):
 
 
 @kernel
-def joint_acceleration(j11, j12, j21, j22, xdd, ydd, zdd, jdx, jdy):
+def joint_acceleration(j11, j12, j21, j22, inv_det, xdd, ydd, zdd, jdx, jdy):
     """qdd = J^-1 (pdd - Jd qd) [rad/s^2, rad/s^2, m/s^2]: derivative of Eq. 12 (SCARA paper).
 
-    ``jdx, jdy`` are the x, y entries of Jd qd from :func:`jacobian_dot_qd`.
+    ``jdx, jdy`` are the x, y entries of Jd qd from :func:`jacobian_dot_qd`;
+    ``inv_det`` as for :func:`joint_velocity`.
     """
-    return joint_velocity(j11, j12, j21, j22, xdd - jdx, ydd - jdy, zdd)
+    return joint_velocity(j11, j12, j21, j22, inv_det, xdd - jdx, ydd - jdy, zdd)
 
 
 # --------------------------------------------------------------------------
@@ -350,14 +362,13 @@ def joint_torques(k, c2, s2, qd1, qd2, qd3, qdd1, qdd2, qdd3):
 
 
 @kernel
-def operational_inertia(j11, j12, j21, j22, M11, M12, M22):
+def operational_inertia(j11, j12, j21, j22, inv_det, M11, M12, M22):
     """G = J^-T M J^-1 in the x-y plane [kg]: SCARA paper, Eq. 3 (joints 1-2 block).
 
-    Returns (G_xx, G_xy, G_yy); 1/2 v^T G v is the kinetic energy of a tool
-    velocity v in the plane.
+    ``inv_det`` is 1 / :func:`jacobian_det` [1/m^2].  Returns (G_xx, G_xy,
+    G_yy); 1/2 v^T G v is the kinetic energy of a tool velocity v in the plane.
     """
-    r = 1.0 / (j11 * j22 - j12 * j21)
-    a, b, c, d = j22 * r, -j12 * r, -j21 * r, j11 * r  # J^-1 = [[a, b], [c, d]]
+    a, b, c, d = j22 * inv_det, -j12 * inv_det, -j21 * inv_det, j11 * inv_det  # J^-1 = [[a, b], [c, d]]
     Gxx = a * a * M11 + 2.0 * a * c * M12 + c * c * M22
     Gxy = a * b * M11 + (a * d + b * c) * M12 + c * d * M22
     Gyy = b * b * M11 + 2.0 * b * d * M12 + d * d * M22
@@ -474,29 +485,31 @@ def scara_operational(k, p, pd, pdd, work, out, full):
     """Inverse kinematics and dynamics (Eqs. 12, 14-17) along one operational trajectory.
 
     p, pd, pdd : (3, n) [m, m/s, m/s^2]; writes ``out`` (6, 3, n) (rows q, qd,
-    qdd, tau, tau_gravity, tau_friction); with ``full`` False the joint
-    angles theta_1, theta_2 are not computed (0).  Returns False, before
-    any dynamics, when any sample is outside the annulus r_in <= r <= r_out
-    or the stroke, or |sin theta_2| < tol (:func:`path_in_workspace`).
+    qdd, tau, tau_gravity, tau_friction); row 0 (theta_1, theta_2, q3) only
+    when ``full``.  Returns False, before any dynamics, when any sample is
+    outside the annulus r_in <= r <= r_out or the stroke, or |sin theta_2| <
+    tol (:func:`path_in_workspace`).  The dynamics loop has no library call
+    (one sqrt and one division per sample), so it vectorises.
     """
     if not path_in_workspace(k, p):
         return False
     for t in range(p.shape[1]):
-        c1, s1, c2, s2, q3 = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+        c1, s1, c2, s2, _, inv_det = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
         j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
-        qd1, qd2, qd3 = joint_velocity(j11, j12, j21, j22, pd[0, t], pd[1, t], pd[2, t])
+        qd1, qd2, qd3 = joint_velocity(j11, j12, j21, j22, inv_det, pd[0, t], pd[1, t], pd[2, t])
         jdx, jdy = jacobian_dot_qd(c1, s1, c2, s2, k.a1, k.a2, qd1, qd2)
-        qdd1, qdd2, qdd3 = joint_acceleration(j11, j12, j21, j22, pdd[0, t], pdd[1, t], pdd[2, t], jdx, jdy)
+        qdd1, qdd2, qdd3 = joint_acceleration(
+            j11, j12, j21, j22, inv_det, pdd[0, t], pdd[1, t], pdd[2, t], jdx, jdy
+        )
         tau, tg, tf = joint_torques(k, c2, s2, qd1, qd2, qd3, qdd1, qdd2, qdd3)
-        out[0, 0, t], out[0, 1, t], out[0, 2, t] = 0.0, 0.0, q3
         out[1, 0, t], out[1, 1, t], out[1, 2, t] = qd1, qd2, qd3
         out[2, 0, t], out[2, 1, t], out[2, 2, t] = qdd1, qdd2, qdd3
         for j in range(3):
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
     if full:  # a loop of its own: arctan2 is a library call that would keep the loop above scalar
         for t in range(p.shape[1]):
-            c1, s1, c2, s2, _ = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
-            out[0, 0, t], out[0, 1, t] = np.arctan2(s1, c1), np.arctan2(s2, c2)
+            c1, s1, c2, s2, q3, _ = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+            out[0, 0, t], out[0, 1, t], out[0, 2, t] = np.arctan2(s1, c1), np.arctan2(s2, c2), q3
     return True
 
 
@@ -507,28 +520,47 @@ def scara_joint(k, q, qd, qdd, work, out, pos, full):
     q, qd, qdd : (3, n); writes ``out`` (6, 3, n) (row 0 only when
     ``full``), and ``pos`` (3, n) [m] only when ``full``.  Returns False, before any dynamics, when any sample
     breaks |theta_2| <= q2_max or the stroke (:func:`path_within_joint_limits`).
-    The library calls cos, sin run in loops of their own, so that the
-    dynamics loop stays free of calls (and vectorisable).
+    sin and cos of the joint angles come from the polynomial :func:`~taskenergy.sincos.sincos`,
+    so that the loops have no library call (and vectorise).
     """
     if not path_within_joint_limits(k, q):
         return False
-    n = q.shape[1]
-    for t in range(n):
-        work[0, t], work[1, t] = np.cos(q[1, t]), np.sin(q[1, t])
-    for t in range(n):
-        c2, s2 = work[0, t], work[1, t]
+    for t in range(q.shape[1]):
+        s2, c2 = sincos(q[1, t])
         tau, tg, tf = joint_torques(k, c2, s2, qd[0, t], qd[1, t], qd[2, t], qdd[0, t], qdd[1, t], qdd[2, t])
         for j in range(3):
             out[1, j, t], out[2, j, t] = qd[j, t], qdd[j, t]
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
     if full:  # row 0 (a copy of q) and the tool path only for histories
-        for t in range(n):
+        for t in range(q.shape[1]):
             for j in range(3):
                 out[0, j, t] = q[j, t]
-            c1, s1 = np.cos(q[0, t]), np.sin(q[0, t])
-            x, y, z = forward_kinematics_point(c1, s1, work[0, t], work[1, t], q[2, t], k.a1, k.a2, k.z0)
-            pos[0, t], pos[1, t], pos[2, t] = x, y, z
+            pos[0, t], pos[1, t], pos[2, t] = forward_kinematics(q[0, t], q[1, t], q[2, t], k.a1, k.a2, k.z0)
     return True
+
+
+@kernel
+def forward_kinematics(q1, q2, q3, a1, a2, z0):
+    """Tool-tip position [m] of joint positions (theta_1, theta_2 [rad], q3 [m]) (SCARA paper, Fig. 4).
+
+    :func:`forward_kinematics_point` with sin and cos from the polynomial
+    :func:`~taskenergy.sincos.sincos`.  Plain floats, not the kernel tuple:
+    with the tuple (which holds arrays) the loop around it did not vectorise.
+    """
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    return forward_kinematics_point(c1, s1, c2, s2, q3, a1, a2, z0)
+
+
+@kernel
+def task_inertia_point(k, c1, s1, c2, s2, inv_det):
+    """G = J^-T M J^-1 (Eq. 3) of one configuration from Eqs. 12 and 14 (joints 1-2): (G_xx, G_xy, G_yy) [kg].
+
+    ``inv_det`` is 1 / :func:`jacobian_det` [1/m^2].
+    """
+    j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
+    M11, M12, M22, _ = mass_matrix(c2, k.A11, k.A12, k.A22, k.A33, k.B)
+    return operational_inertia(j11, j12, j21, j22, inv_det, M11, M12, M22)
 
 
 @kernel
@@ -538,29 +570,28 @@ def scara_task_inertia(k, p, q, have_q, work, G):
     p : (3, n) [m]; q : (3, n) joint positions if ``have_q``, else unused;
     G : (3, n) written (G_xx, G_xy, G_yy) [kg].  Returns False, before any
     G, when any sample is unreachable (or beyond the joint limits if
-    ``have_q``), or when any |sin theta_2| < tol.  cos, sin of theta_1,
-    theta_2 go to ``work`` rows 0-3 first, so that the G loop is call-free.
+    ``have_q``), or when any |sin theta_2| < tol.  Both loops are free of
+    library calls: sin and cos from the inverse kinematics of p, or from
+    the polynomial :func:`~taskenergy.sincos.sincos` of q.
     """
     n = p.shape[1]
+    good = 0
     if have_q:
         if not path_within_joint_limits(k, q):
             return False
         for t in range(n):
-            work[0, t], work[1, t] = np.cos(q[0, t]), np.sin(q[0, t])
-            work[2, t], work[3, t] = np.cos(q[1, t]), np.sin(q[1, t])
+            s1, c1 = sincos(q[0, t])
+            s2, c2 = sincos(q[1, t])
+            inv_det = 1.0 / jacobian_det(s2, k.a1, k.a2)
+            G[0, t], G[1, t], G[2, t] = task_inertia_point(k, c1, s1, c2, s2, inv_det)
+            good += np.abs(s2) >= k.tol
     else:
         if not path_in_workspace(k, p):
             return False
         for t in range(n):
-            c1, s1, c2, s2, _ = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
-            work[0, t], work[1, t], work[2, t], work[3, t] = c1, s1, c2, s2
-    good = 0
-    for t in range(n):
-        c1, s1, c2, s2 = work[0, t], work[1, t], work[2, t], work[3, t]
-        j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
-        M11, M12, M22, _ = mass_matrix(c2, k.A11, k.A12, k.A22, k.A33, k.B)
-        G[0, t], G[1, t], G[2, t] = operational_inertia(j11, j12, j21, j22, M11, M12, M22)
-        good += np.abs(s2) >= k.tol
+            c1, s1, c2, s2, _, inv_det = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+            G[0, t], G[1, t], G[2, t] = task_inertia_point(k, c1, s1, c2, s2, inv_det)
+            good += np.abs(s2) >= k.tol
     return good == n
 
 
@@ -597,7 +628,7 @@ def _scara_task_inertia(k, p, q, have_q, work, G):
 @kernel
 def _ik_kernel(k, p, out):
     for a in range(p.shape[0]):
-        c1, s1, c2, s2, q3 = inverse_kinematics_point(p[a, 0], p[a, 1], p[a, 2], k.a1, k.a2, k.z0, k.elbow)
+        c1, s1, c2, s2, q3, _ = inverse_kinematics_point(p[a, 0], p[a, 1], p[a, 2], k.a1, k.a2, k.z0, k.elbow)
         bad = np.nan if not in_workspace(c2, q3, k.c2_min, k.q3_max) else 0.0
         out[a, 0], out[a, 1], out[a, 2] = np.arctan2(s1, c1) + bad, np.arctan2(s2, c2) + bad, q3 + bad
 
@@ -605,14 +636,13 @@ def _ik_kernel(k, p, out):
 @kernel
 def _fk_kernel(k, q, out):
     for a in range(q.shape[0]):
-        c1, s1, c2, s2 = np.cos(q[a, 0]), np.sin(q[a, 0]), np.cos(q[a, 1]), np.sin(q[a, 1])
-        out[a, 0], out[a, 1], out[a, 2] = forward_kinematics_point(c1, s1, c2, s2, q[a, 2], k.a1, k.a2, k.z0)
+        out[a, 0], out[a, 1], out[a, 2] = forward_kinematics(q[a, 0], q[a, 1], q[a, 2], k.a1, k.a2, k.z0)
 
 
 @kernel
 def _jacobian_kernel(k, q, out):
     for a in range(q.shape[0]):
-        c1, s1, c2, s2 = np.cos(q[a, 0]), np.sin(q[a, 0]), np.cos(q[a, 1]), np.sin(q[a, 1])
+        (s1, c1), (s2, c2) = sincos(q[a, 0]), sincos(q[a, 1])
         out[a, 0, 0], out[a, 0, 1], out[a, 1, 0], out[a, 1, 1] = jacobian(c1, s1, c2, s2, k.a1, k.a2)
         out[a, 2, 2], out[a, 5, 0], out[a, 5, 1] = -1.0, 1.0, 1.0
 
@@ -620,15 +650,16 @@ def _jacobian_kernel(k, q, out):
 @kernel
 def _mass_kernel(k, q, out):
     for a in range(q.shape[0]):
-        M11, M12, M22, M33 = mass_matrix(np.cos(q[a, 1]), k.A11, k.A12, k.A22, k.A33, k.B)
+        M11, M12, M22, M33 = mass_matrix(sincos(q[a, 1])[1], k.A11, k.A12, k.A22, k.A33, k.B)
         out[a, 0, 0], out[a, 0, 1], out[a, 1, 0], out[a, 1, 1], out[a, 2, 2] = M11, M12, M12, M22, M33
 
 
 @kernel
 def _dynamics_kernel(k, q, qd, qdd, friction, out):
     for a in range(q.shape[0]):
+        s2, c2 = sincos(q[a, 1])
         tau, _, tf = joint_torques(
-            k, np.cos(q[a, 1]), np.sin(q[a, 1]), qd[a, 0], qd[a, 1], qd[a, 2], qdd[a, 0], qdd[a, 1], qdd[a, 2]
+            k, c2, s2, qd[a, 0], qd[a, 1], qd[a, 2], qdd[a, 0], qdd[a, 1], qdd[a, 2]
         )
         for j in range(3):
             out[a, j] = tau[j] if friction else tau[j] - tf[j]

@@ -1,0 +1,127 @@
+"""Where the time of a SCARA energy map and TEI map goes (issue 9 item 2), one thread, warm.
+
+Run: PYTHONPATH=src python benchmarks/bench_scara.py [--repeat 7]
+For the 100 x 100 placements x 200 samples grid of bench_speed.py, in each
+planning space: the whole ``energy_map`` and TEI map (energy=False,
+tei=True); ``run_segment`` and ``trajectory_energy_index`` on the same end
+points (the compiled kernels plus their Python set-up); the robot hook alone
+(path + dynamics, no drives); the drive chain and integral alone
+(``_trajectory_energy`` on one stored trajectory, repeated); and the Python
+around the kernels (end points, xarray).  Each row: the median wall time
+and the least thread CPU time [ms] (the CPU time does not count the waits
+of a shared machine), and CPU ns per placement-sample (the drive chain: per
+feasible placement-sample).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable
+from datetime import datetime, timezone
+
+import numpy as np
+from _common import machine, timed
+from taskenergy import get_robot, parallel
+from taskenergy._jit import kernel
+from taskenergy.indexes import trajectory_energy_index
+from taskenergy.motion import MotionLaw
+from taskenergy.pipeline import _trajectory_energy, joint_endpoints, joint_line, operational_line, run_segment
+from taskenergy.robots.base import WORK_ROWS, joint_trajectory, operational_trajectory
+from taskenergy.sweep import Grid, energy_map
+from taskenergy.tasks import SegmentTask
+
+GRID = dict(d=np.linspace(0.1, 0.7, 100), phi=0.0, theta=np.linspace(0, np.pi, 100), z=-0.1)
+N_SAMPLES = 200
+
+
+@kernel
+def _operational_hook(robot, A, B, s, sd, sdd, b):
+    """The operational hook alone over all placements (the pipeline's path, no drives)."""
+    n_t = s.shape[0]
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    path = np.zeros((3, 3, n_t))
+    good = 0
+    for a in range(A.shape[0]):
+        operational_line(A, B, s, sd, sdd, a, path)
+        good += operational_trajectory(robot, path[0], path[1], path[2], work, b, False)
+    return good
+
+
+@kernel
+def _joint_hook(robot, qA, qB, s, sd, sdd, b):
+    """The joint hook alone over all placements (the pipeline's joint line, no drives)."""
+    n_t = s.shape[0]
+    work = np.zeros((WORK_ROWS, max(n_t, 16)))
+    path = np.zeros((3, qA.shape[1], n_t))
+    p = np.zeros((3, n_t))
+    good = 0
+    for a in range(qA.shape[0]):
+        if joint_line(qA, qB, s, sd, sdd, a, path):
+            good += joint_trajectory(robot, path[0], path[1], path[2], work, b, p, False)
+    return good
+
+
+@kernel
+def _drives(b, w, dr, res, scratch, n):
+    """The drive chain and integral of one stored trajectory, n times."""
+    for _ in range(n):
+        _trajectory_energy(b, w, dr, res, scratch, 0)
+
+
+def cpu_seconds(fn: Callable[[], object], repeat: int) -> float:
+    """Least thread CPU time [s] of ``repeat`` calls of ``fn`` (warm)."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.thread_time()
+        fn()
+        best = min(best, time.thread_time() - t0)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeat", type=int, default=7)
+    args = ap.parse_args()
+    parallel.set_threads(1)
+    print(f"{machine()}, {os.cpu_count()} cores, {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC; one thread")
+    robot = get_robot("scara")
+    k, dr = robot.kernel_params(), robot.drive().kernel_tuple()
+    grid = Grid.build(**GRID)
+    n = grid.size
+    per = 1e6 / (n * N_SAMPLES)  # ms -> ns per placement-sample
+    for space in ("operational", "joint"):
+        task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=N_SAMPLES, space=space)
+        _, s, sd, sdd, w = task.law.sample(N_SAMPLES)
+        A, B = task.endpoints(*grid.placement(0, n))
+        b = np.zeros((6, 3, N_SAMPLES))
+        if space == "operational":
+            hook = lambda: _operational_hook(k, A, B, s, sd, sdd, b)  # noqa: E731
+        else:
+            qA, qB = joint_endpoints(robot, A, B)
+            hook = lambda: _joint_hook(k, qA, qB, s, sd, sdd, b)  # noqa: E731
+        feasible = hook()
+        res = tuple(np.zeros((1, m)) for m in (3, 3, 3, 2, 7, 3, 3, 3))
+        scratch = np.zeros((3, N_SAMPLES))
+        rows = {
+            "energy_map": lambda: energy_map(robot, task, **GRID),
+            "TEI map": lambda: energy_map(robot, task, **GRID, energy=False, tei=True),
+            "run_segment": lambda: run_segment(robot, task, A, B),
+            "trajectory_energy_index": lambda: trajectory_energy_index(robot, task, A, B),
+            "hook alone": hook,
+            "drives alone": lambda: _drives(b, w, dr, res, scratch, feasible),
+            "end points (Python)": lambda: task.endpoints(*grid.placement(0, n)),
+        }
+        print(f"scara poly3 {space}, 100x100x{N_SAMPLES}, {feasible} feasible: wall median, CPU least")
+        cpu = {}
+        for name, fn in rows.items():
+            wall = 1e3 * timed(fn, args.repeat)[0]
+            cpu[name] = 1e3 * cpu_seconds(fn, args.repeat)
+            scale = per * n / feasible if name.startswith("drives") else per
+            print(f"  {name:28s} {wall:7.2f} ms  {cpu[name]:7.2f} ms  {cpu[name] * scale:6.2f} ns/sample")
+        print(f"  energy map / TEI map (CPU) {cpu['energy_map'] / cpu['TEI map']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
