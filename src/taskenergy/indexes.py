@@ -98,17 +98,26 @@ def path_directions(p, ux, uy):
     """Unit tangents (ux, uy) (n,) of a sampled planar path p (3, n) [m]: central differences.
 
     One-sided at the two ends (t0, tf, where the speed is zero but the path
-    has a direction).  False when a tangent is zero or not finite.
+    has a direction).  False when a tangent is zero or not finite, or for
+    fewer than 2 samples.  The interior samples are a loop of their own, so
+    that its indices are affine and it vectorises.
     """
     n = p.shape[1]
-    good = 0
-    for k in range(n):
-        lo, hi = max(k - 1, 0), min(k + 1, n - 1)
-        dx, dy = p[0, hi] - p[0, lo], p[1, hi] - p[1, lo]
-        norm = np.sqrt(dx * dx + dy * dy)
-        ux[k], uy[k] = dx / norm, dy / norm
-        good += norm > 0.0
+    if n < 2:
+        return False
+    good = _tangent(p, 0, 1, 0, ux, uy) + _tangent(p, n - 2, n - 1, n - 1, ux, uy)
+    for k in range(1, n - 1):
+        good += _tangent(p, k - 1, k + 1, k, ux, uy)
     return good == n
+
+
+@kernel
+def _tangent(p, lo, hi, k, ux, uy):
+    """Store the unit chord from sample ``lo`` to ``hi`` of p (3, n) as the tangent at ``k``; 1 if not zero, else 0."""
+    dx, dy = p[0, hi] - p[0, lo], p[1, hi] - p[1, lo]
+    norm = np.sqrt(dx * dx + dy * dy)
+    ux[k], uy[k] = dx / norm, dy / norm
+    return 1 if norm > 0.0 else 0
 
 
 @kernel
