@@ -112,7 +112,7 @@ def path_directions(p, ux, uy):
 
 
 @kernel
-def _tangent(p, lo, hi, k, ux, uy):
+def _tangent(p: np.ndarray, lo: int, hi: int, k: int, ux: np.ndarray, uy: np.ndarray) -> int:
     """Store the unit chord from sample ``lo`` to ``hi`` of p (3, n) as the tangent at ``k``; 1 if not zero, else 0."""
     dx, dy = p[0, hi] - p[0, lo], p[1, hi] - p[1, lo]
     norm = np.sqrt(dx * dx + dy * dy)

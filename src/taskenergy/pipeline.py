@@ -135,7 +135,9 @@ def _store_history(b, dr, hist, a):
 
 
 @kernel
-def operational_line(A, B, s, sd, sdd, a, path):
+def operational_line(
+    A: np.ndarray, B: np.ndarray, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray, a: int, path: np.ndarray
+) -> None:
     """Straight operational-space path of placement ``a`` from A[a] to B[a] (n, 3) [m] along the law s(t).
 
     Writes path (3, 3, n_t): position, velocity, acceleration [m, m/s, m/s^2]; x, y, z rows.

@@ -233,7 +233,7 @@ def jacobian(c1, s1, c2, s2, a1, a2):
 
 
 @kernel
-def jacobian_det(s2, a1, a2):
+def jacobian_det(s2: float, a1: float, a2: float) -> float:
     """det of the planar block of Eq. 12 (SCARA paper) [m^2]: J11 J22 - J12 J21 = a1 a2 s2."""
     return a1 * a2 * s2
 
@@ -540,7 +540,9 @@ def scara_joint(k, q, qd, qdd, work, out, pos, full):
 
 
 @kernel
-def forward_kinematics(q1, q2, q3, a1, a2, z0):
+def forward_kinematics(
+    q1: float, q2: float, q3: float, a1: float, a2: float, z0: float
+) -> tuple[float, float, float]:
     """Tool-tip position [m] of joint positions (theta_1, theta_2 [rad], q3 [m]) (SCARA paper, Fig. 4).
 
     :func:`forward_kinematics_point` with sin and cos from the polynomial
@@ -553,7 +555,9 @@ def forward_kinematics(q1, q2, q3, a1, a2, z0):
 
 
 @kernel
-def task_inertia_point(k, c1, s1, c2, s2, inv_det):
+def task_inertia_point(
+    k: ScaraKernel, c1: float, s1: float, c2: float, s2: float, inv_det: float
+) -> tuple[float, float, float]:
     """G = J^-T M J^-1 (Eq. 3) of one configuration from Eqs. 12 and 14 (joints 1-2): (G_xx, G_xy, G_yy) [kg].
 
     ``inv_det`` is 1 / :func:`jacobian_det` [1/m^2].
