@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import signal
 import time
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from taskenergy import study as st
 from taskenergy._jit import cache_folder
 from taskenergy.cases import cases_for
 from taskenergy.cli import app
+from taskenergy.cycles import CycleTask
 from taskenergy.errors import InputError
 from taskenergy.motion import MotionLaw
 from taskenergy.optimize import optimize_placement
@@ -205,6 +207,79 @@ def test_optimize_study_equals_the_optimiser(tmp_path):
     assert float(ds.d_min.sel(m_p=2.0)) == res.optimum["d"]
 
 
+def test_rtol_study_equals_the_rtol_map(tmp_path):
+    """[task] rtol: each design's E_min is the minimum of `energy_map(..., rtol=)`, E_ref that of
+    `simulate(..., rtol=)` at the reference, and the store keeps rtol and the error estimate."""
+    from taskenergy.sweep import simulate
+
+    text = SMALL.replace("samples = 10", "rtol = 1e-3").replace("T = [0.6, 0.8]", "T = [0.8]")
+    text = text.replace("m_p = [0.0, 1.0, 2.0]", "m_p = [2.0]")
+    st.run_study(st.parse_study(text), tmp_path / "r.zarr", scheduler="synchronous")
+    ds = st.open_study(tmp_path / "r.zarr").sel(m_p=2.0, k_r_1=0.01, T=0.8)
+    robot = get_robot("scara", "paper", {"m_p": 2.0, "k_r[1]": 0.01})
+    task = cases_for("scara")["poly3-joint"].task()
+    grid = dict(d=np.linspace(0.35, 0.65, 5), theta=np.linspace(0.0, 3.1416, 5), phi=0.0, z=-0.1)
+    ref_map = energy_map(robot, task, rtol=1e-3, **grid)
+    assert float(ds.E_min) == extrema(ref_map)[0]["E_min"]
+    assert float(ds.error_estimate) == ref_map.attrs["error_estimate"] <= 0.5e-3
+    at = simulate(robot, task, d=0.5, phi=0.0, theta=1.5708, z=-0.1, rtol=1e-3)
+    assert float(ds.E_ref) == pytest.approx(at.energy, rel=1e-12)
+    assert ds.attrs["rtol"] == 1e-3
+    with pytest.raises(InputError, match="study.task.rtol.*study.design.samples"):
+        st.parse_study(text.replace("T = [0.8]", "samples = [10, 20]"))
+
+
+CYCLE = """
+robot = "scara"
+[task]
+cycle = "{cycle}"
+samples = 20
+[placements]
+d = [0.35, 0.6, 4]
+theta = [0.0, 3.0, 4]
+phi = 0.0
+z = -0.1
+[design]
+time_scale = [0.8, 1.0]
+m_p = [0.0, 2.0]
+"""
+
+
+def test_cycle_study_equals_the_cycle_map(tmp_path):
+    """[task] cycle (a file next to the study file) with a time_scale axis: each E_min is the minimum of
+    the energy map of that cycle, scaled; a cycle edited since refuses to resume."""
+    adept = resources.files("taskenergy").joinpath("data/cycles/adept.toml").read_text()
+    (tmp_path / "my.toml").write_text(adept)
+    (tmp_path / "s.toml").write_text(CYCLE.format(cycle="my.toml"))
+    study = st.load_study(tmp_path / "s.toml")
+    st.run_study(study, tmp_path / "c.zarr", scheduler="synchronous")
+    ds = st.open_study(tmp_path / "c.zarr")
+    cycle = CycleTask(**(CycleTask.builtin("adept").scaled(0.8).model_dump() | {"n_samples": 20}))
+    grid = dict(d=np.linspace(0.35, 0.6, 4), theta=np.linspace(0.0, 3.0, 4), phi=0.0, z=-0.1)
+    expect = extrema(energy_map(get_robot("scara", None, {"m_p": 2.0}), cycle, **grid))[0]["E_min"]
+    assert float(ds.E_min.sel(time_scale=0.8, m_p=2.0)) == expect
+    assert ds.attrs["cycle"] == "adept" and ds.attrs["cycle_time"] == pytest.approx(0.7)
+    (tmp_path / "my.toml").write_text(adept.replace("dwell = 0.05", "dwell = 0.06", 1))
+    with pytest.raises(InputError, match="different study"):
+        st.run_study(st.load_study(tmp_path / "s.toml"), tmp_path / "c.zarr", scheduler="synchronous")
+
+
+@pytest.mark.parametrize(("old", "new", "named"), [
+    ("samples = 20", "L = 0.2", "study.task.L"),
+    ("time_scale = [0.8, 1.0]", "T = [0.8, 1.0]", "study.design.T"),
+    ("samples = 20", "rtol = 1e-3", "study.task.rtol"),
+    ("samples = 20", 'case = "poly3-joint"', "study.task.case"),
+    ('cycle = "adept"\n', "", "study.design.time_scale"),
+    ('cycle = "adept"', 'cycle = "nope"', "study.task.cycle"),
+])  # fmt: skip
+def test_bad_cycle_study_is_one_error_naming_the_key(old, new, named):
+    text = CYCLE.format(cycle="adept")
+    assert old in text
+    with pytest.raises(InputError) as err:
+        st.parse_study(text.replace(old, new, 1))
+    assert named in str(err.value) and "\n" not in str(err.value)
+
+
 BAD = [
     ('robot = "scara"', 'robot = "scarab"', "scarab"),
     ("block = 2", "block = 0", "study.block"),
@@ -223,6 +298,8 @@ BAD = [
     ("T = [0.6, 0.8]", "T = [0.6, 0.0]", "study.design.T = 0.0"),
     ('"k_r[1]" = [0.0125, 0.01]', '"k_r[4]" = [0.0125]', "study.design.k_r[4]"),
     ("block = 2", "block = 2\nkeep_maps = true\n[x", "not valid TOML"),
+    ("samples = 10", "samples = 10\nrtol = 1e-3", "study.task.rtol"),
+    ("samples = 10", "rtol = 0.5", "study.task.rtol"),
 ]
 
 

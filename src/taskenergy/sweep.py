@@ -12,10 +12,9 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS
 from .errors import InputError
@@ -26,6 +25,9 @@ from .pipeline import hold_energy, run_pipeline
 from .provenance import map_attrs
 from .sampling import START_SAMPLES, Refinement, refine
 from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
+
+if TYPE_CHECKING:  # imported where a Dataset is made: a trajectory needs no xarray
+    import xarray as xr
 
 #: Order of the map dimensions when several placement variables vary.
 DIM_ORDER = ("phi", "z", "d", "theta")
@@ -286,6 +288,8 @@ def energy_map(
         "n_points": n, "n_infeasible": int(n - res.feasible.sum()),
         "n_over_limits": int((res.feasible & ~res.within_limits).sum()),
     }  # fmt: skip
+    import xarray as xr
+
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -360,6 +364,17 @@ class TrajectoryResult:
     error_estimate: float
 
 
+def samples_for(
+    robot: RobotModel, task: SegmentTask, where: dict[str, float], rtol: float | None
+) -> tuple[SegmentTask, float]:
+    """The task with the sample count ``rtol`` chooses at one placement ``where`` (d, phi, theta, z
+    [m, rad]) and its estimated relative error; unchanged and NaN without ``rtol``."""
+    if rtol is None:
+        return task, float("nan")
+    _, refinement = refined_placements(robot, task, Grid.build(**where), rtol)
+    return task.model_copy(update={"n_samples": int(refinement.n_samples[0])}), float(refinement.error_estimate[0])
+
+
 def simulate(
     robot: RobotModel, task: SegmentTask, *, d: float, phi: float, theta: float, z: float,
     rtol: float | None = None,
@@ -372,11 +387,7 @@ def simulate(
     ``n_samples`` and ``error_estimate`` of the result say what was used.
     """
     check_placement(d=d, phi=phi, theta=theta, z=z)
-    error = float("nan")
-    if rtol is not None:
-        _, refinement = refined_placements(robot, task, Grid.build(d=d, phi=phi, theta=theta, z=z), rtol)
-        task = task.model_copy(update={"n_samples": int(refinement.n_samples[0])})
-        error = float(refinement.error_estimate[0])
+    task, error = samples_for(robot, task, dict(d=d, phi=phi, theta=theta, z=z), rtol)
     res = run_pipeline(robot, task, d, phi, theta, z, history=True)
     e, h, mode = res.energy, res.history, robot.regeneration
     t, s, sd, sdd, _ = task.law.sample(task.n_samples)
