@@ -247,6 +247,21 @@ def smallest_singular_value(LU, piv, u, m, iterations):
 
 
 # --------------------------------------------------------------------------
+# Reference counts
+#
+# Every array that numba hands from a NamedTuple field (``s.q``, ``k.free``)
+# or into an inlined call is reference-counted, with an atomic, non-inlined
+# NRT_incref/NRT_decref per array; LLVM's refcount pruner removes these pairs
+# only where it can match them, and it gives up on a whole function as soon
+# as a tuple field is read, or a kernel taking a tuple called, inside a
+# conditional branch.  In the per-sample kernels below that left about 600
+# atomic calls in the UR5 operational loop (~1 us of its ~2.9 us a sample).
+# So these kernels read the fields they need into locals at their top,
+# unconditionally, and call tuple-taking kernels outside branches.
+# --------------------------------------------------------------------------
+
+
+# --------------------------------------------------------------------------
 # Inverse kinematics: the task error and its Newton / DLS steps
 # --------------------------------------------------------------------------
 
@@ -334,12 +349,11 @@ def solve_task(k, x, y, z, q, s, max_iter, min_steps):
     for it in range(max_iter + 1):
         tool_jacobian(k.chain, q, s.w, s.R, s.p, s.J)
         ep, er = task_error(k, x, y, z, s.R, s.p, s.e)
+        task_matrix(k, s.J, s.A)  # before the branches: see "Reference counts"
         if ep <= TOL_POSITION and er <= TOL_ORIENTATION and it >= min_steps:
-            task_matrix(k, s.J, s.A)
             return True
         if it == max_iter or not (ep < 1e3 and er < 1e3):
             return False
-        task_matrix(k, s.J, s.A)
         err2 = ep * ep + er * er
         dls_step(s.A, s.e, s.N, s.piv, s.dq, TASK_SIZE, min(1e-4, 1e-2 * err2))
         big = 0.0
@@ -393,9 +407,10 @@ def ik_scratch(k):
 @kernel
 def within_joint_limits(k, q, qd):
     """Joint positions within [q_min, q_max] and speeds within qd_max (the URDF's or the card's)."""
+    q_min, q_max, qd_max = k.q_min, k.q_max, k.qd_max  # see "Reference counts"
     ok = True
     for j in range(q.shape[0]):
-        ok = ok and k.q_min[j] <= q[j] <= k.q_max[j] and abs(qd[j]) <= k.qd_max[j]
+        ok = ok and q_min[j] <= q[j] <= q_max[j] and abs(qd[j]) <= qd_max[j]
     return ok
 
 
@@ -408,20 +423,18 @@ def record_arc_rates(s, pd, pdd, t):
     d2s/dt2 = pd . pdd / |pd|: dq/ds = qd / (ds/dt), d2q/ds2 = (qdd - dq/ds
     d2s/dt2) / (ds/dt)^2.  At rest (|pd| = 0) the slot is marked unknown.
     """
+    q, qd, qdd, arc, speed = s.q, s.qd, s.qdd, s.arc, s.speed  # see "Reference counts"
     slot = t % 2
     vx, vy, vz = pd[0, t], pd[1, t], pd[2, t]
     sd2 = vx * vx + vy * vy + vz * vz
-    if not sd2 > 0.0:
-        s.speed[slot] = 0.0
-        return
     sd = np.sqrt(sd2)
     sdd = (vx * pdd[0, t] + vy * pdd[1, t] + vz * pdd[2, t]) / sd
-    s.speed[slot] = sd
-    for j in range(s.q.shape[0]):
-        d1 = s.qd[j] / sd
-        s.arc[slot, 0, j] = s.q[j]
-        s.arc[slot, 1, j] = d1
-        s.arc[slot, 2, j] = (s.qdd[j] - d1 * sdd) / sd2
+    speed[slot] = sd if sd2 > 0.0 else 0.0
+    for j in range(q.shape[0]):
+        d1 = qd[j] / sd
+        arc[slot, 0, j] = q[j]
+        arc[slot, 1, j] = d1
+        arc[slot, 2, j] = (qdd[j] - d1 * sdd) / sd2
 
 
 @kernel
@@ -436,14 +449,14 @@ def predict_from_arc(k, p, t, s):
     Returns False (``s.q`` untouched) where a sample was at rest or not recorded, the step grows
     more than threefold, or the prediction is not finite.
     """
-    a, b = t % 2, (t - 1) % 2  # slots of samples t - 2 and t - 1
-    if t < 2 or not (s.speed[a] > 0.0 and s.speed[b] > 0.0):
-        return False
-    H = np.sqrt((p[0, t - 1] - p[0, t - 2]) ** 2 + (p[1, t - 1] - p[1, t - 2]) ** 2 + (p[2, t - 1] - p[2, t - 2]) ** 2)
-    h = np.sqrt((p[0, t] - p[0, t - 1]) ** 2 + (p[1, t] - p[1, t - 1]) ** 2 + (p[2, t] - p[2, t - 1]) ** 2)
-    if not (H > 0.0 and h <= 3.0 * H):
-        return False
-    x = 1.0 + h / H
+    q, b, arc, speed, free = s.q, s.b, s.arc, s.speed, k.free  # see "Reference counts"
+    i, j = t % 2, (t - 1) % 2  # slots of samples t - 2 and t - 1
+    H = h = 0.0
+    if t >= 2:
+        H = np.sqrt((p[0, t - 1] - p[0, t - 2]) ** 2 + (p[1, t - 1] - p[1, t - 2]) ** 2 + (p[2, t - 1] - p[2, t - 2]) ** 2)
+        h = np.sqrt((p[0, t] - p[0, t - 1]) ** 2 + (p[1, t] - p[1, t - 1]) ** 2 + (p[2, t] - p[2, t - 1]) ** 2)
+    ok = t >= 2 and speed[i] > 0.0 and speed[j] > 0.0 and H > 0.0 and h <= 3.0 * H
+    x = 1.0 + h / H if ok else 0.0
     x2 = x * x
     x3 = x2 * x
     w0 = 1.0 + x3 * (-10.0 + x * (15.0 - 6.0 * x))
@@ -452,17 +465,14 @@ def predict_from_arc(k, p, t, s):
     d1 = H * x3 * (-4.0 + x * (7.0 - 3.0 * x))
     c0 = H * H * 0.5 * x2 * (1.0 + x * (-3.0 + x * (3.0 - x)))
     c1 = H * H * 0.5 * x3 * (1.0 + x * (-2.0 + x))
-    A, B = s.arc[a], s.arc[b]
-    finite = True
-    for c in range(k.free.shape[0]):
-        j = k.free[c]
-        s.b[c] = w0 * A[0, j] + w1 * B[0, j] + d0 * A[1, j] + d1 * B[1, j] + c0 * A[2, j] + c1 * B[2, j]
-        finite = finite and np.isfinite(s.b[c])
-    if not finite:
-        return False
-    for c in range(k.free.shape[0]):
-        s.q[k.free[c]] = s.b[c]
-    return True
+    for c in range(free.shape[0]):
+        f = free[c]
+        b[c] = w0 * arc[i, 0, f] + w1 * arc[j, 0, f] + d0 * arc[i, 1, f] + d1 * arc[j, 1, f] + c0 * arc[i, 2, f] + c1 * arc[j, 2, f]
+        ok = ok and np.isfinite(b[c])
+    if ok:
+        for c in range(free.shape[0]):
+            q[free[c]] = b[c]
+    return ok
 
 
 @kernel
@@ -471,25 +481,23 @@ def solve_path_point(k, p, t, s, first):
     :func:`predict_from_arc` (then at least one Newton step) or, where it has no prediction,
     from the previous sample by one linear step (A^-1 of the position change).  Then the LU
     of the task matrix and the singularity estimate.  Returns False if unconverged or singular."""
-    m = k.free.shape[0]
-    predicted = False
+    q, b, A, piv, u, speed = s.q, s.b, s.A, s.piv, s.u, s.speed  # see "Reference counts"
+    free, rows, q_home, tol = k.free, k.rows, k.q_home, k.tol
     if first:
-        s.q[:] = k.q_home
-        s.speed[:] = 0.0
-    else:
-        predicted = predict_from_arc(k, p, t, s)
+        for j in range(q.shape[0]):
+            q[j] = q_home[j]
+        speed[0] = speed[1] = 0.0
+    predicted = predict_from_arc(k, p, t, s)  # False at a first sample: its speeds are reset
     if not (first or predicted):
-        for r in range(m):
-            row = k.rows[r]
-            s.b[r] = p[row, t] - p[row, t - 1] if row < 3 else 0.0
-        lu_solve(s.A, s.piv, s.b, TASK_SIZE)
-        for c in range(m):
-            s.q[k.free[c]] += s.b[c]
-    if not solve_task(k, p[0, t], p[1, t], p[2, t], s.q, s, MAX_ITER_HOME if first else MAX_ITER_PATH, int(predicted)):
-        return False
-    if not lu_factor(s.A, s.piv, TASK_SIZE):
-        return False
-    return smallest_singular_value(s.A, s.piv, s.u, TASK_SIZE, 3 if first else 1) >= k.tol
+        for r in range(free.shape[0]):
+            row = rows[r]
+            b[r] = p[row, t] - p[row, t - 1] if row < 3 else 0.0
+        lu_solve(A, piv, b, TASK_SIZE)
+        for c in range(free.shape[0]):
+            q[free[c]] += b[c]
+    ok = solve_task(k, p[0, t], p[1, t], p[2, t], q, s, MAX_ITER_HOME if first else MAX_ITER_PATH, int(predicted))
+    ok = ok and lu_factor(A, piv, TASK_SIZE)
+    return ok and smallest_singular_value(A, piv, u, TASK_SIZE, 3 if first else 1) >= tol
 
 
 @kernel
