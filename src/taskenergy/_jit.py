@@ -70,3 +70,10 @@ kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fast
 #: routines (the serial-arm hooks): inlining them into every caller's IR
 #: multiplies compile time for a call that happens once per trajectory.
 routine = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH)
+
+#: The same as ``routine`` without numba's reference counting (its runtime, NRT), for loops that
+#: allocate nothing: every array they touch belongs to the caller, which outlives the call, so no
+#: reference needs counting.  Numba otherwise emits an atomic incref/decref pair per array read
+#: from a tuple field, and its pruner keeps them inside branches: half of the serial-arm
+#: operational hook's time (2165 -> 1263 ns per UR5 sample, 2026-12-16).
+uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH, _nrt=False)

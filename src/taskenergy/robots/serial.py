@@ -30,7 +30,7 @@ from numba import types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import kernel, routine
+from .._jit import kernel, routine, uncounted
 from ..drives import SPEED_AT_REST, DriveArrays, rest_sign
 from ..errors import InputError
 from .base import ModelFile, Parameters, RobotModel, build_parameters, joint_trajectory, operational_trajectory, task_inertia
@@ -257,7 +257,11 @@ def smallest_singular_value(LU, piv, u, m, iterations):
 # conditional branch.  In the per-sample kernels below that left about 600
 # atomic calls in the UR5 operational loop (~1 us of its ~2.9 us a sample).
 # So these kernels read the fields they need into locals at their top,
-# unconditionally, and call tuple-taking kernels outside branches.
+# unconditionally, and call tuple-taking kernels outside branches.  The loops
+# over a path's samples go further: they allocate nothing, so they are compiled
+# ``uncounted`` (``_jit.py``: no reference counting at all), which removed the
+# ~50 pairs a sample that inlining ``solve_path_point`` still left
+# (operational 2165 -> 1263 ns a UR5 sample, results bit for bit the same).
 # --------------------------------------------------------------------------
 
 
@@ -541,8 +545,12 @@ def serial_operational(k, p, pd, pdd, work, out, full):
     Returns False where a sample does not converge, is singular or leaves
     the joint position or speed limits.
     """
-    s = ik_scratch(k)
-    v, a = np.zeros(3), np.zeros(3)
+    return _operational_path(k, p, pd, pdd, out, ik_scratch(k), np.zeros(3), np.zeros(3))
+
+
+@uncounted
+def _operational_path(k, p, pd, pdd, out, s, v, a):
+    """The loop of :func:`serial_operational` over the samples, without reference counting."""
     for t in range(p.shape[1]):
         if not solve_path_point(k, p, t, s, t == 0):
             return False
@@ -562,7 +570,12 @@ def serial_joint(k, q, qd, qdd, work, out, pos, full):
 
     Returns False where a sample leaves the joint position or speed limits.
     """
-    s = ik_scratch(k)
+    return _joint_path(k, q, qd, qdd, out, pos, full, ik_scratch(k))
+
+
+@uncounted
+def _joint_path(k, q, qd, qdd, out, pos, full, s):
+    """The loops of :func:`serial_joint` over the samples, without reference counting."""
     for t in range(q.shape[1]):
         for j in range(q.shape[0]):  # element copies: a strided slice per sample costs ~0.8 us
             s.q[j], s.qd[j], s.qdd[j] = q[j, t], qd[j, t], qdd[j, t]
