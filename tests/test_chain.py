@@ -281,7 +281,7 @@ def test_per_sample_functions_do_not_allocate():
     """The inlined per-sample functions use no NumPy call, no @ and no array literal."""
     names = [
         "tool_pose", "tool_jacobian", "tool_bias_acceleration", "tool_bias_from_work", "rnea", "crba",
-        "_world_kinematics", "_tool_from_last", "_times_axis_rotation", "_mul_rm", "_cross", "_sincos",
+        "_world_kinematics", "_tool_from_last", "_times_axis_rotation", "_mul_rm", "_cross",
     ]  # fmt: skip
     for name in names:
         tree = ast.parse(inspect.getsource(getattr(ch, name).py_func))

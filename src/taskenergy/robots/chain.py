@@ -48,13 +48,13 @@ local placement (0-11) and body wrenches (12-23) for :func:`rnea`.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
 from .._jit import kernel
 from ..errors import InputError
+from ..sincos import sincos
 
 #: Columns of the per-sample scratch array ``w`` (its rows: :func:`chain_work_rows`).
 CHAIN_WORK_COLS = 32
@@ -62,8 +62,6 @@ CHAIN_WORK_COLS = 32
 REVOLUTE = 0
 PRISMATIC = 1
 
-_TWO_OVER_PI = 2.0 / np.pi
-_HALF_PI = 0.5 * np.pi
 
 #: Pinocchio joint types a chain accepts: type name -> (kind, fixed axis or None).
 #: ``None``: an unaligned axis, read from the joint's motion subspace.
@@ -265,34 +263,6 @@ def chain_work_rows(n):
 
 
 @kernel
-def _sincos(x):
-    """(sin x, cos x) without a library call for |x| <= 16, within 7e-16 of libm.
-
-    x = k pi/2 + r with |r| <= pi/4 (one-constant reduction: its error,
-    k * 6e-17, stays below the rounding of x itself), Taylor polynomials of
-    sin r to r^17 and cos r to r^18 (truncation < 1e-19), and the quadrant
-    k mod 4 by selects, not branches.  Larger or non-finite x use math.sin/cos.
-    """
-    if not abs(x) <= 16.0:
-        return math.sin(x), math.cos(x)
-    k = math.floor(x * _TWO_OVER_PI + 0.5)
-    r = x - k * _HALF_PI
-    z = r * r
-    s = z * (1.0 / 6227020800.0 + z * (-1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0)))
-    s = z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (1.0 / 362880.0 + z * (-1.0 / 39916800.0 + s))))
-    s = r + r * z * (-1.0 / 6.0 + s)
-    c = z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0 + z * (-1.0 / 6402373705728000.0)))
-    c = z * (1.0 / 40320.0 + z * (-1.0 / 3628800.0 + z * (1.0 / 479001600.0 + c)))
-    c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + c)))
-    n = int(k)
-    a = c if n & 1 else s
-    b = s if n & 1 else c
-    a = -a if n & 2 else a
-    b = -b if (n + 1) & 2 else b
-    return a, b
-
-
-@kernel
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
@@ -380,7 +350,7 @@ def _world_kinematics(c, q, w):
         uy = m10 * ex + m11 * ey + m12 * ez
         uz = m20 * ex + m21 * ey + m22 * ez
         if c.kind[i] == REVOLUTE:
-            sq, cq = _sincos(q[i])
+            sq, cq = sincos(q[i])
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_axis_rotation(
                 m00, m01, m02, m10, m11, m12, m20, m21, m22, ex, ey, ez, cq, sq
             )
@@ -601,7 +571,7 @@ def rnea(c, q, qd, qdd, w, tau, tau_g):
         r10, r11, r12 = R0[1, 0], R0[1, 1], R0[1, 2]
         r20, r21, r22 = R0[2, 0], R0[2, 1], R0[2, 2]
         if c.kind[i] == REVOLUTE:
-            sq, cq = _sincos(q[i])
+            sq, cq = sincos(q[i])
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = _times_axis_rotation(
                 r00, r01, r02, r10, r11, r12, r20, r21, r22, ex, ey, ez, cq, sq
             )
