@@ -52,6 +52,11 @@ def test_par4_map_meets_rtol_against_a_10000_sample_reference():
     for name in ("energy", "E_c", "E_e", "E_r"):
         assert float(np.nanmax(np.abs(ds[name] - reference[name]) / scale)) <= 1e-3, name
     assert bool((ds.feasible == reference.feasible).all())
+    # the estimate is honest: never below the true error, and not wildly above it
+    true = np.max([np.abs(ds[v] - reference[v]).values / scale.values for v in ("energy", "E_c", "E_e", "E_r")], axis=0)
+    estimate = ds.error_estimate.values
+    assert np.all(estimate[np.isfinite(true)] >= true[np.isfinite(true)])
+    assert np.nanmedian(estimate / true) < 20
     assert ds.attrs["rtol"] == 1e-3 and ds.attrs["error_estimate"] <= 1e-3
     assert int(ds.n_samples.max()) == ds.attrs["n_samples"] and int(ds.n_samples.min()) >= MIN_SAMPLES
 
