@@ -85,8 +85,8 @@ def _integrands(qd, qdd, tau, tau_g, tau_f, c):
 
 @kernel
 def _limit_at_rest(b, j, k, nb, nb2, Kr):
-    """Joint speed and torque (qd [rad/s], tau [N m]) of the one-sided limit at a rest end point,
-    or (NaN, NaN) when sample k is not one.
+    """Joint speed and joint friction torque (qd [rad/s], tau_f [N m]) of the one-sided limit at
+    a rest end point, or (NaN, NaN) when sample k is not one.
 
     At t = 0 and t = T of a rest-to-rest move q' = 0, so the Coulomb terms and
     the gearbox's direction (:func:`~taskenergy.drives.rest_sign`) take their
@@ -101,7 +101,7 @@ def _limit_at_rest(b, j, k, nb, nb2, Kr):
     if not (abs(Kr * qd_k) <= SPEED_AT_REST < abs(Kr * qd_nb)):
         return np.nan, np.nan
     tau_f = 2.0 * b[5, j, nb] - b[5, j, nb2] if nb2 != nb else b[5, j, nb]
-    return np.sign(qd_nb) * 2.0 * SPEED_AT_REST / Kr, b[3, j, k] - b[5, j, k] + tau_f
+    return np.sign(qd_nb) * 2.0 * SPEED_AT_REST / Kr, tau_f
 
 
 @routine
@@ -136,10 +136,10 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
         held = ((b[1, j, 0], b[3, j, 0], b[5, j, 0]), (b[1, j, n_t - 1], b[3, j, n_t - 1], b[5, j, n_t - 1]))
         for e, (k, nb, nb2) in enumerate(((0, min(1, n_t - 1), min(2, n_t - 1)),
                                           (n_t - 1, max(n_t - 2, 0), max(n_t - 3, 0)))):  # fmt: skip
-            qd_lim, tau_lim = _limit_at_rest(b, j, k, nb, nb2, K_r[j])
-            if not np.isnan(qd_lim):
-                b[5, j, k] = held[e][2] + tau_lim - held[e][1]
-                b[3, j, k] = tau_lim
+            qd_lim, tau_f_lim = _limit_at_rest(b, j, k, nb, nb2, K_r[j])
+            if not np.isnan(qd_lim):  # the rigid-body torque stays, the friction takes its limit
+                b[3, j, k] = held[e][1] - held[e][2] + tau_f_lim
+                b[5, j, k] = tau_f_lim
                 b[1, j, k] = qd_lim
         for k in range(n_t):
             wk = w[k]
