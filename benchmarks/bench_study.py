@@ -9,9 +9,14 @@ Run: python benchmarks/bench_study.py [--workers 1 2] [--out /tmp/bench_study]
   warmed before the clock starts, run in turn ``--repeat`` times, the fastest
   kept; the time of ``run_study`` on a fresh store
   (template, submission, results, every block written by this client).
-* overhead per block: (1-worker wall time - the blocks' compute) / blocks,
-  against the mean block's compute: what the scheduler, the transfer of
-  results and the writes cost a block.
+* overhead (1 worker, from Dask's task stream of the same run, so immune to the
+  machine's drift): the wall time less the blocks' compute on the worker, per
+  block (every cost of the run: store, client, dispatch, transfer, the last
+  write), and apart from it the worker's idle time between two blocks (what the
+  scheduler, the transfer and the writer cost a block once the run is going).
+* machine ceiling: n x (one worker computing a block alone) / (every worker
+  computing it at once), per round: what n workers can give on this machine
+  with no scheduler, client or writer in the way.
 * store: bytes of the files of the finished store, and their count.
 """
 
@@ -70,39 +75,67 @@ def block_times(study: st.Study) -> list[float]:
     return times
 
 
-def on_clusters(studies: dict[str, st.Study], workers: list[int], folder: Path, repeat: int) -> tuple[dict, dict]:
+def _compute_for(study: st.Study, region: st.Region, times: int) -> float:
+    """Seconds to compute a block ``times`` times on one thread (runs on a worker)."""
+    t0 = time.perf_counter()
+    for _ in range(times):
+        st.compute_block(study, region, 1)
+    return time.perf_counter() - t0
+
+
+def ceiling(client, study: st.Study, times: int = 4) -> float:
+    """What the machine gives n workers with no scheduler in the way: n x (one worker computing
+    the first block ``times`` times alone) / (every worker doing the same at once, the slowest)."""
+    workers = list(client.scheduler_info()["workers"])
+    region = st.plan_blocks(study.shape, st.block_shape(study))[0]
+    alone = client.submit(_compute_for, study, region, times, workers=workers[:1], pure=False).result()
+    together = max(client.gather([client.submit(_compute_for, study, region, times, workers=[w], pure=False)
+                                  for w in workers]))  # fmt: skip
+    return len(workers) * alone / together
+
+
+def on_clusters(studies: dict[str, st.Study], workers: list[int], folder: Path, repeat: int) -> tuple[dict, dict, list]:
     """Wall times [s] of each study on warmed LocalClusters of each worker count, all alive at
     once and run in turn ``repeat`` times (this machine's speed drifts between spells, so the
-    counts are compared within one round), the fastest kept; and, for that run, the
-    (block, time [s] from the start) of each block written."""
+    counts are compared within one round), the fastest kept; and, for that run, the blocks'
+    (start, stop) of compute on the workers [s, from Dask's task stream], per worker; and
+    per round the machine's :func:`ceiling` for the most workers."""
     from contextlib import ExitStack
 
-    from dask.distributed import LocalCluster
+    from dask.distributed import Client, LocalCluster, get_task_stream
 
-    env = {"NUMBA_CACHE_DIR": str(cache_folder()), "NUMBA_NUM_THREADS": "1"}
+    env = {"NUMBA_CACHE_DIR": str(cache_folder())}
     walls: dict[int, dict[str, float]] = {n: {} for n in workers}
-    stamps: dict[int, dict[str, list]] = {n: {} for n in workers}
+    ceilings: list[float] = []
+    streams: dict[int, dict[str, dict]] = {n: {} for n in workers}
     with ExitStack() as stack:
         clusters = {n: stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                         dashboard_address=":0", silence_logs=40, env=env))
                     for n in workers}  # fmt: skip
+        observers = {n: stack.enter_context(Client(c)) for n, c in clusters.items()}
         warm = st.parse_study("block = 1\n" + STUDY.replace(", 31]", ", 2]"))  # every worker gets a block
         for n, cluster in clusters.items():
             st.run_study(warm, folder / f"warm{n}.zarr", scheduler=cluster.scheduler_address, restart=True)
         for _ in range(repeat):
+            ceilings.append(ceiling(observers[max(workers)], studies["auto"]))
             for name, study in studies.items():
                 for n, cluster in clusters.items():
                     out = folder / f"{name}_w{n}.zarr"
                     shutil.rmtree(out, ignore_errors=True)
-                    marks: list = []
-                    t0 = time.perf_counter()
-                    report = st.run_study(study, out, scheduler=cluster.scheduler_address,
-                                          progress=lambda k, failure: marks.append((k, time.perf_counter() - t0)))  # fmt: skip
-                    wall = time.perf_counter() - t0
+                    with get_task_stream(client=observers[n]) as ts:
+                        t0 = time.perf_counter()
+                        report = st.run_study(study, out, scheduler=cluster.scheduler_address)
+                        wall = time.perf_counter() - t0
                     assert report.computed == report.blocks and not report.failures
                     if wall < walls[n].get(name, float("inf")):
-                        walls[n][name], stamps[n][name] = wall, marks
-    return walls, stamps
+                        walls[n][name] = wall
+                        per_worker: dict[str, list] = {}
+                        for rec in ts.data:
+                            for ss in rec["startstops"]:
+                                if ss["action"] == "compute":
+                                    per_worker.setdefault(rec["worker"], []).append((ss["start"], ss["stop"]))
+                        streams[n][name] = {w: sorted(v) for w, v in per_worker.items()}
+    return walls, streams, ceilings
 
 
 def main() -> None:
@@ -121,7 +154,9 @@ def main() -> None:
     print(f"# {datetime.date.today()}, {machine()}, {os.cpu_count()} cores; "
           f"{first.n_designs} designs x 31 x 31 placements x {first.task_for({}).n_samples} samples")  # fmt: skip
     before = {name: block_times(study) for name, study in studies.items()}
-    walls, stamps = on_clusters(studies, args.workers, args.out, args.repeat)
+    walls, streams, ceilings = on_clusters(studies, args.workers, args.out, args.repeat)
+    print(f"machine ceiling for {max(args.workers)} workers (the same block on each at once, no scheduler): "
+          f"median {statistics.median(ceilings):.2f}x, range {min(ceilings):.2f}-{max(ceilings):.2f}x")
     # the best of two in-process timings per block, before and after the cluster runs (a shared machine)
     blocks = {name: [min(a, b) for a, b in zip(before[name], block_times(study))] for name, study in studies.items()}
     for name, study in studies.items():
@@ -131,19 +166,22 @@ def main() -> None:
               f"{compute:.2f} s, per block median {statistics.median(times) * 1e3:.0f} ms, max {max(times) * 1e3:.0f} ms")  # fmt: skip
         for n in args.workers:
             wall = walls[n][name]
-            print(f"  {n} worker(s): {wall:.2f} s" + (f", speedup {walls[1][name] / wall:.2f}x" if 1 in walls and n != 1 else ""))
+            on_workers = sum(b - a for runs in streams[n][name].values() for a, b in runs)
+            print(f"  {n} worker(s): {wall:.2f} s; the blocks' compute on the workers {on_workers:.2f} s"
+                  + (f"; speedup {walls[1][name] / wall:.2f}x" if 1 in walls and n != 1 else ""))  # fmt: skip
         if 1 in walls:
-            per_block = (walls[1][name] - compute) / len(times)
-            print(f"  wall - compute, per block (1 worker): {per_block * 1e3:.1f} ms = {100 * per_block / mean:.1f} % "
-                  f"of the mean block's {mean * 1e3:.0f} ms (includes the run's fixed costs)")  # fmt: skip
-            # one worker computes the blocks one after the other: the gap between two writes is the
-            # block's compute plus what the scheduler, the transfer and the write add to it
-            marks = stamps[1][name]
-            gaps = [(b - a) - times[k] for (_, a), (k, b) in zip(marks, marks[1:])]
-            fixed = marks[0][1] - times[marks[0][0]]
-            print(f"  per block, between consecutive writes (1 worker): median {statistics.median(gaps) * 1e3:.1f} ms "
-                  f"= {100 * statistics.median(gaps) / mean:.1f} % of the mean block; fixed per run (store, client, "
-                  f"first dispatch) {fixed:.2f} s")  # fmt: skip
+            # one worker computes the blocks one after the other: all of the wall time that is not
+            # a block's compute on it (same run, so immune to the machine's drift) is what the
+            # study's machinery costs: store, client, dispatch, transfer, the last write
+            (runs,) = streams[1][name].values()
+            on_worker = sum(b - a for a, b in runs)
+            per_block = (walls[1][name] - on_worker) / len(runs)
+            gaps = [b0 - a1 for (_, a1), (b0, _) in zip(runs, runs[1:])]
+            print(f"  1 worker, wall - the blocks' compute: {per_block * 1e3:.1f} ms per block = "
+                  f"{100 * per_block * len(runs) / on_worker:.1f} % of the compute (all costs of the run)")  # fmt: skip
+            print(f"  1 worker, idle between two blocks (dispatch): median {statistics.median(gaps) * 1e3:.1f} ms = "
+                  f"{100 * statistics.median(gaps) * len(runs) / on_worker:.1f} % of the mean block; before the first "
+                  f"and after the last: {(walls[1][name] - on_worker - sum(gaps)):.2f} s")  # fmt: skip
         store = args.out / f"{name}_w{args.workers[-1]}.zarr"
         files = [f for f in store.rglob("*") if f.is_file()]
         print(f"  store: {sum(f.stat().st_size for f in files) / 1e3:.0f} kB in {len(files)} files")

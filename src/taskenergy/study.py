@@ -20,6 +20,7 @@ which blocks finish.
 
 from __future__ import annotations
 
+import asyncio
 import hashlib
 import math
 import os
@@ -39,7 +40,7 @@ import numpy as np
 import xarray as xr
 from pydantic import Field, field_validator
 
-from . import __version__
+from . import __version__, parallel
 from ._jit import cache_folder
 from .cases import cases_for
 from .cycles import CycleTask, task_energy
@@ -518,9 +519,16 @@ def plan_blocks(shape: tuple[int, ...], block: tuple[int, ...]) -> list[Region]:
     return [tuple(slice(s, min(s + b, n)) for s, b, n in zip(corner, block, shape)) for corner in product(*starts)]
 
 
-def compute_block(study: Study, region: Region) -> dict[str, np.ndarray]:
+def compute_block(study: Study, region: Region, threads: int | None = None) -> dict[str, np.ndarray]:
     """Evaluate every design of a block (runs on a worker): result name -> array of shape
-    (block shape + the variable's own dimensions); designs sharing a robot reuse it."""
+    (block shape + the variable's own dimensions); designs sharing a robot reuse it.
+
+    ``threads``: the placements' thread count, set for the process (a Dask worker thread
+    computes its block on 1, its own core); None keeps the process's.  The values do not
+    depend on it.
+    """
+    if threads is not None:
+        parallel.set_threads(threads)
     indices = list(product(*(range(s.start, s.stop) for s in region)))
     robots: dict[str, RobotModel] = {}
     rows = []
@@ -617,8 +625,13 @@ def template(study: Study) -> xr.Dataset:
 
 
 def create_store(path: Path, study: Study) -> None:
-    """Write the template store: metadata and coordinates, no results."""
-    template(study).to_zarr(path, mode="w-", compute=False, zarr_format=3, consolidated=False)
+    """Write the template store: metadata and coordinates, no results (Ctrl-C held until it is
+    whole, so that a store is either a complete template or not a study store)."""
+    ds = template(study)
+    # a design's results are a few bytes a chunk: compressing them costs the writer more than it saves
+    plain = {name: {"compressors": None} for name, var in ds.data_vars.items() if set(var.dims) <= {*study.dims, "joint"}}
+    with _deferred_interrupt():
+        ds.to_zarr(path, mode="w-", compute=False, zarr_format=3, consolidated=False, encoding=plain)
 
 
 def _is_study_store(path: Path) -> bool:
@@ -630,29 +643,30 @@ def _is_study_store(path: Path) -> bool:
         return False
 
 
-def open_store(path: Path, study: Study, restart: bool = False) -> None:
-    """Make ``path`` a store of ``study``: create it, keep it (resume) if it is one of the same
-    study file, or with ``restart`` delete a study store and create it anew.  Anything else at
-    ``path`` is refused with an :class:`InputError` naming ``--out``."""
+def check_store(path: Path, study: Study, restart: bool = False) -> bool:
+    """Whether ``path`` holds a store of ``study`` to resume (True) or a new store is to be made
+    there (False; with ``restart`` an old study store is deleted).  Anything else at ``path``, or
+    a store of another study file or package version, is refused with an :class:`InputError`
+    naming ``--out``."""
     import zarr
 
-    if path.exists():
-        if not _is_study_store(path):
-            raise InputError(f"--out {path}: exists and is not a taskenergy study store; choose another path")
-        if restart:
-            shutil.rmtree(path)
-        else:
-            attrs = zarr.open_group(path, mode="r").attrs
-            same = attrs["study_file"] == study.text and attrs.get("cycle_definition") == study_attrs(study).get(
-                "cycle_definition")  # a cycle file edited since
-            if not same or attrs.get("taskenergy") != __version__:
-                raise InputError(f"--out {path}: holds a different study (or one made by taskenergy "
-                                 f"{attrs.get('taskenergy')}); use --restart to start over, or another --out")  # fmt: skip
-            return
-    create_store(path, study)
+    if not path.exists():
+        return False
+    if not _is_study_store(path):
+        raise InputError(f"--out {path}: exists and is not a taskenergy study store; choose another path")
+    if restart:
+        shutil.rmtree(path)
+        return False
+    attrs = zarr.open_group(path, mode="r").attrs
+    same = attrs["study_file"] == study.text and attrs.get("cycle_definition") == study_attrs(study).get(
+        "cycle_definition")  # a cycle file edited since
+    if not same or attrs.get("taskenergy") != __version__:
+        raise InputError(f"--out {path}: holds a different study (or one made by taskenergy "
+                         f"{attrs.get('taskenergy')}); use --restart to start over, or another --out")  # fmt: skip
+    return True
 
 
-def pending_blocks(path: Path, study: Study, blocks: list[Region]) -> list[int]:
+def pending_blocks(path: Path, blocks: list[Region]) -> list[int]:
     """Indices of the blocks not yet all done in the store."""
     import zarr
 
@@ -679,14 +693,29 @@ def _deferred_interrupt() -> Iterator[None]:
         raise KeyboardInterrupt
 
 
-def write_block(arrays: dict[str, Any], region: Region, result: dict[str, np.ndarray]) -> None:
+@contextmanager
+def _event_loop() -> Iterator[asyncio.AbstractEventLoop]:
+    """An event loop for the writer's Zarr calls, closed with its file-writing threads."""
+    loop = asyncio.new_event_loop()
+    try:
+        yield loop
+    finally:
+        loop.run_until_complete(loop.shutdown_default_executor())
+        loop.close()
+
+
+def write_block(arrays: dict[str, Any], region: Region, result: dict[str, np.ndarray],
+                loop: asyncio.AbstractEventLoop) -> None:
     """Write a block's results into its region of every variable (``arrays``: name -> Zarr
-    array), then mark it done (last, so that a block interrupted in the middle is
-    recomputed, never half-counted)."""
+    array), all at once on ``loop``, then mark it done (last, so that a block interrupted in
+    the middle is recomputed, never half-counted)."""
+
+    async def write() -> None:
+        await asyncio.gather(*(arrays[name].async_array.setitem(region, values) for name, values in result.items()))
+        await arrays["done"].async_array.setitem(region, True)
+
     with _deferred_interrupt():
-        for name, values in result.items():
-            arrays[name][region] = values
-        arrays["done"][region] = True
+        loop.run_until_complete(write())
 
 
 # --- running ------------------------------------------------------------------------------------------
@@ -726,8 +755,8 @@ def warm_kernels(study: Study) -> None:
 
 @contextmanager
 def _scheduler(name: str, workers: int | None) -> Iterator[Callable[[Study, list[tuple[int, Region]]], Iterator]]:
-    """A function that runs blocks and yields ``(k, result, error)`` as each finishes:
-    in this process (``synchronous``), on a new LocalCluster (``local``: ``workers``
+    """A function that starts the blocks and returns an iterator of ``(k, result, error)``, one
+    as each block finishes: in this process (``synchronous``), on a new LocalCluster (``local``: ``workers``
     processes, default one per core, one thread each) or on the cluster at a
     ``tcp://HOST:PORT`` address."""
     if name == "synchronous":
@@ -745,31 +774,39 @@ def _scheduler(name: str, workers: int | None) -> Iterator[Callable[[Study, list
     cluster = None
     if name == "local":
         # the workers load the kernels this process compiled (the same cache folder, even if a
-        # source changed since), one thread each: one core per worker
-        env = {"NUMBA_CACHE_DIR": str(cache_folder()), "NUMBA_NUM_THREADS": "1"}
+        # source changed since); one thread each, and each block on one thread: one core per
+        # worker.  (NUMBA_NUM_THREADS here would not count: a spawned worker re-imports the
+        # parent's main module, and with it numba, before the environment is applied.)
+        env = {"NUMBA_CACHE_DIR": str(cache_folder())}
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=40, env=env)  # fmt: skip
     client = Client(cluster if cluster is not None else name, timeout="30s")
 
     def run(study: Study, todo: list[tuple[int, Region]]) -> Iterator:
-        # keys name the study file and the block: two studies on one cluster never share a task
+        # keys name the study file and the block: two studies on one cluster never share a task;
+        # submitted now (not at the first next()), in ``todo``'s order of priority
         digest = hashlib.sha256(study.text.encode()).hexdigest()[:16]
-        futures = {client.submit(compute_block, study, region, key=f"study-{digest}-block-{k}", pure=False): k
-                   for k, region in todo}  # fmt: skip
-        try:
-            for fut in as_completed(futures):
-                k = futures.pop(fut)
-                if fut.status == "error":
-                    yield k, None, fut.exception()
-                else:
-                    yield k, fut.result(), None
-                fut.release()
-        finally:
-            client.cancel(list(futures))
+        for i, (k, region) in enumerate(todo):
+            fut = client.submit(compute_block, study, region, 1, key=f"study-{digest}-block-{k}", pure=False,
+                                priority=len(todo) - i)  # fmt: skip
+            running[fut] = k
+        return _as_finished()
+
+    running: dict = {}  # future -> block index, until its result is taken
+
+    def _as_finished() -> Iterator:
+        for fut in as_completed(list(running)):
+            k = running.pop(fut)
+            if fut.status == "error":
+                yield k, None, fut.exception()
+            else:
+                yield k, fut.result(), None
+            fut.release()
 
     try:
         yield run
     finally:
+        client.cancel(list(running))
         client.close()
         if cluster is not None:
             cluster.close()
@@ -805,22 +842,27 @@ def run_study(
 
     check_scheduler(scheduler, workers)
     out = Path(out)
-    open_store(out, study, restart)
-    group = zarr.open_group(out, mode="r+")
-    arrays = {name: group[name] for name in result_variables(study)}
-    blocks = plan_blocks(study.shape, tuple(arrays["done"].chunks))
-    todo = pending_blocks(out, study, blocks)
+    resume = check_store(out, study, restart)
+    blocks = plan_blocks(study.shape, block_shape(study))
+    todo = pending_blocks(out, blocks) if resume else list(range(len(blocks)))
     report = StudyRun(blocks=len(blocks), skipped=len(blocks) - len(todo))
     if started is not None:
         started(len(todo), len(blocks))
     if not todo:
         return report
     warm_kernels(study)
-    with _scheduler(scheduler, workers) as run:
-        for k, result, error in run(study, [(k, blocks[k]) for k in todo]):
+    # the largest blocks first: the last to finish are small ones (load balance over the workers)
+    todo.sort(key=lambda k: -math.prod(s.stop - s.start for s in blocks[k]))
+    with _scheduler(scheduler, workers) as run, _event_loop() as loop:
+        results = run(study, [(k, blocks[k]) for k in todo])
+        if not resume:  # the template is written while the workers compute the first blocks
+            create_store(out, study)
+        group = zarr.open_group(out, mode="r+")
+        arrays = {name: group[name] for name in result_variables(study)}
+        for k, result, error in results:
             failure = None
             if error is None:
-                write_block(arrays, blocks[k], result)
+                write_block(arrays, blocks[k], result, loop)
                 report.computed += 1
             else:
                 failure = Failure(k, describe_region(study, blocks[k]), f"{type(error).__name__}: {error}")
