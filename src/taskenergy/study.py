@@ -65,8 +65,8 @@ TASK_OPTIONS = {
 #: The task options that apply to a cycle (each of its moves); the others belong to a single segment.
 CYCLE_OPTIONS = ("law", "space", "samples", "time_scale")
 
-#: Trajectory samples (placements x time samples) a block aims at: ~1-2 s of compute on one core,
-#: far above the ~10-30 ms a block costs the scheduler, the transfer and the writer.
+#: Trajectory samples (placements x time samples) a block aims at: ~0.4-2 s of compute on one core,
+#: far above the ~2 ms a block costs the scheduler and the ~10 ms of the client's write.
 BLOCK_WORK = 20_000_000
 
 #: Blocks the automatic block size keeps at least (when there are that many designs), for load
