@@ -99,3 +99,32 @@ def test_tei_map_tracks_the_energy_map():
     assert both.sum() > 100
     assert np.corrcoef(ds.energy.values[both], ds.TEI.values[both])[0, 1] > 0.8
     assert np.array_equal(np.isfinite(ds.TEI.values), np.isfinite(ds.energy.values))
+
+
+@pytest.mark.parametrize("robot_name", ["scara", "par4", "ur5"])
+def test_joint_space_tei_is_the_mean_lei_along_the_forward_kinematics_path(robot_name):
+    """Eq. 7 in joint space: the tool path is the forward kinematics of the joint line (the
+    robot's tool-path hook), its direction the path tangent, G from the joint positions."""
+    from taskenergy.cases import cases_for
+
+    robot = get_robot(robot_name)
+    task = next(iter(cases_for(robot_name).values())).task(n_samples=41)
+    task = task.model_copy(update={"space": "joint"})
+    where = {"scara": (0.45, 0.0, 1.0, -0.1), "par4": (0.2, 0.3, 0.7, -0.85), "ur5": (0.5, 0.0, 1.0, 0.2)}[robot_name]
+    A, B = task.endpoints(*(np.array([v]) for v in where))
+    tei, ok = trajectory_energy_index(robot, task, A, B)
+    t, s, _, _, w = task.law.sample(task.n_samples)
+    qA, qB = robot.inverse_kinematics(A)[0], robot.inverse_kinematics(B)[0]
+    q = qA[None, :] + s[:, None] * (qB - qA)[None, :]  # (n_t, n_joints)
+    # the tool path as the joint-space dynamics hook gives it (Par4: Newton tracked from sample to
+    # sample; its point-by-point forward_kinematics can land in the other assembly mode off the
+    # vartheta = 0 poses), equal to the forward kinematics at the end points
+    _, p = robot.dynamics_joint(q[None], np.zeros_like(q)[None], np.zeros_like(q)[None])
+    p = p[0]
+    np.testing.assert_allclose(p[[0, -1]], robot.forward_kinematics(q[[0, -1]]), atol=1e-9)
+    d = np.gradient(p[:, :2], axis=0, edge_order=1)  # central differences, one-sided at the ends
+    u = d / np.linalg.norm(d, axis=1, keepdims=True)
+    G, good = robot.task_inertia(p[None], q[None])
+    lei = np.sqrt(np.einsum("ki,kij,kj->k", u, G[0], u))
+    assert ok[0] and good[0]
+    assert tei[0] == pytest.approx((w @ lei) / t[-1], rel=1e-9)

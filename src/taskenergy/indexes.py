@@ -17,7 +17,7 @@ import numpy as np
 from ._jit import kernel
 from .parallel import for_blocks
 from .pipeline import joint_endpoints, joint_line
-from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, task_inertia
+from .robots.base import WORK_ROWS, RobotModel, task_inertia, tool_path
 from .tasks import SegmentTask
 
 #: "sqrt": LEI = 1/|P - E| = sqrt(u^T G u) [sqrt(kg)], the geometry of Eq. 6;
@@ -124,21 +124,20 @@ def _tangent(p: np.ndarray, lo: int, hi: int, k: int, ux: np.ndarray, uy: np.nda
 def _tei_joint(robot, qA, qB, s, sd, sdd, w, square, tei, ok):
     """TEI of straight joint-space paths between qA and qB (n, n_joints).
 
-    The tool path comes from the robot's joint hook (its forward kinematics;
-    the torques it also computes are not used), its tangent from
-    :func:`path_directions`, G from the robot's :func:`task_inertia` hook.
+    The tool path comes from the robot's :func:`tool_path` hook (its forward
+    kinematics), its tangent from :func:`path_directions`, G from the robot's
+    :func:`task_inertia` hook.
     """
     n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, n_j, n_t))
-    b = np.zeros((6, n_j, n_t))
     P = np.zeros((3, n_t))
     G = np.zeros((3, n_t))
     ux, uy = np.zeros(n_t), np.zeros(n_t)
     for a in range(n_p):
         ok[a] = (
             joint_line(qA, qB, s, sd, sdd, a, path)
-            and joint_trajectory(robot, path[0], path[1], path[2], work, b, P, True)
+            and tool_path(robot, path[0], path[1], work, P)
             and path_directions(P, ux, uy)
             and task_inertia(robot, P, path[0], True, work, G)
         )

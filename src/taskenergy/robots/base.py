@@ -220,6 +220,29 @@ def joint_trajectory(robot, q, qd, qdd, work, out, pos, full):
     raise NotImplementedError("called outside compiled code")
 
 
+def tool_path(robot, q, qd, work, pos):
+    """Forward kinematics along one joint-space path (the robot hook of the joint-space TEI).
+
+    The positions-only part of :func:`joint_trajectory`, for what needs the
+    tool path and not the dynamics.  Registered per robot like
+    :func:`operational_trajectory`.
+
+    Parameters
+    ----------
+    robot : the robot's kernel NamedTuple.
+    q, qd : float arrays (n_joints, n_samples) [rad or m, /s].
+    work : float array (WORK_ROWS, n_samples), scratch.
+    pos : float array (3, n_samples), written: the end-effector position [m].
+
+    Returns
+    -------
+    bool : False when any sample breaks the joint limits :func:`joint_trajectory`
+    checks or has no tool position (out of reach); singular configurations
+    are left to :func:`task_inertia`.
+    """
+    raise NotImplementedError("called outside compiled code")
+
+
 def task_inertia(robot, p, q, have_q, work, G):
     """Operational-space inertia in the plane of the task along one path (the LEI hook).
 

@@ -30,7 +30,7 @@ from pydantic import Field
 
 from .._jit import kernel
 from ..drives import DriveArrays
-from .base import WORK_ROWS, Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia
+from .base import WORK_ROWS, Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia, tool_path
 
 SQRT2 = np.sqrt(2.0)
 #: Quadrant signs of the motor positions and the leg constants of Eq. 5.
@@ -682,6 +682,41 @@ def _forward_kinematics_points(k, q, work, X):
 
 
 @kernel
+def _joint_trig(q, work):
+    """cos q_i, sin q_i of the joint path q (4, n) into the rows _CQ, _SQ of ``work``."""
+    for t in range(q.shape[1]):
+        for i in range(4):
+            work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
+
+
+@kernel
+def _pose_change(t, x, y, z, vt, xn, yn, zn, vn, ex, ey, ez, ev):
+    """The linear predictor's step after sample t: the change from the previous pose (x, y, z,
+    vt) to the new one (xn, yn, zn, vn); at t = 0, where there is no previous pose, (ex, ey, ez, ev)."""
+    if t > 0:
+        return xn - x, yn - y, zn - z, vn - vt
+    return ex, ey, ez, ev
+
+
+@kernel
+def par4_tool_path(k, q, work, pos):
+    """The tool path pos (3, n) [m] of the joint path q (4, n): the pose tracking of
+    :func:`par4_joint_trajectory` without its dynamics (the hook
+    :func:`~taskenergy.robots.base.tool_path`).  False where Newton does not converge."""
+    _joint_trig(q, work)
+    x, y, z, vt = _forward_kinematics_cold(k, work)
+    ex, ey, ez, ev = 0.0, 0.0, 0.0, 0.0
+    for t in range(q.shape[1]):
+        ok, xn, yn, zn, vn, _, _ = _forward_kinematics_sample(k, t, x + ex, y + ey, z + ez, vt + ev, work)
+        if not ok:
+            return False
+        ex, ey, ez, ev = _pose_change(t, x, y, z, vt, xn, yn, zn, vn, ex, ey, ez, ev)
+        x, y, z, vt = xn, yn, zn, vn
+        pos[0, t], pos[1, t], pos[2, t] = x, y, z
+    return True
+
+
+@kernel
 def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     """Forward kinematics and inverse dynamics (Eqs. 3, 7-15) along one joint-space trajectory.
 
@@ -706,9 +741,7 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     (Eq. 13 gives none); the payload's I_p (Eq. 14) acts on vartheta_ddot.
     """
     n = q.shape[1]
-    for t in range(n):
-        for i in range(4):
-            work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
+    _joint_trig(q, work)
     x, y, z, vt = _forward_kinematics_cold(k, work)
     ex, ey, ez, ev = 0.0, 0.0, 0.0, 0.0  # last change of the pose: linear predictor
     for t in range(n):
@@ -717,8 +750,7 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
         )
         if not ok:
             return False
-        if t > 0:
-            ex, ey, ez, ev = xn - x, yn - y, zn - z, vn - vt
+        ex, ey, ez, ev = _pose_change(t, x, y, z, vt, xn, yn, zn, vn, ex, ey, ez, ev)
         x, y, z, vt = xn, yn, zn, vn
         work[_COND, t] = cond
         pos[0, t], pos[1, t], pos[2, t] = x, y, z
@@ -753,6 +785,13 @@ def _par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
         return lambda k, q, qd, qdd, work, out, pos, full: par4_joint_trajectory(
             k, q, qd, qdd, work, out, pos, full
         )
+    return None
+
+
+@overload(tool_path, jit_options={"cache": True, "error_model": "numpy"})
+def _par4_tool_path(k, q, qd, work, pos):
+    if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
+        return lambda k, q, qd, work, pos: par4_tool_path(k, q, work, pos)
     return None
 
 

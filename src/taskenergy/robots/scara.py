@@ -37,7 +37,7 @@ from pydantic import Field
 from .._jit import kernel
 from ..drives import DriveArrays
 from ..sincos import sincos
-from .base import Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia
+from .base import Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia, tool_path
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -535,7 +535,24 @@ def scara_joint(k, q, qd, qdd, work, out, pos, full):
         for t in range(q.shape[1]):
             for j in range(3):
                 out[0, j, t] = q[j, t]
-            pos[0, t], pos[1, t], pos[2, t] = forward_kinematics(q[0, t], q[1, t], q[2, t], k.a1, k.a2, k.z0)
+        forward_kinematics_path(k, q, pos)
+    return True
+
+
+@kernel
+def forward_kinematics_path(k, q, pos):
+    """Tool path pos (3, n) [m] of the joint path q (3, n): :func:`forward_kinematics` per sample."""
+    for t in range(q.shape[1]):
+        pos[0, t], pos[1, t], pos[2, t] = forward_kinematics(q[0, t], q[1, t], q[2, t], k.a1, k.a2, k.z0)
+
+
+@kernel
+def scara_tool_path(k, q, pos):
+    """The tool path pos (3, n) [m] of the joint path q (3, n), the hook :func:`~taskenergy.robots.base.tool_path`;
+    False, before any, when a sample breaks the limits :func:`scara_joint` checks."""
+    if not path_within_joint_limits(k, q):
+        return False
+    forward_kinematics_path(k, q, pos)
     return True
 
 
@@ -614,6 +631,13 @@ def _scara_operational_trajectory(k, p, pd, pdd, work, out, full):
 def _scara_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     if _is_scara(k):
         return lambda k, q, qd, qdd, work, out, pos, full: scara_joint(k, q, qd, qdd, work, out, pos, full)
+    return None
+
+
+@overload(tool_path, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+def _scara_tool_path(k, q, qd, work, pos):
+    if _is_scara(k):
+        return lambda k, q, qd, work, pos: scara_tool_path(k, q, pos)
     return None
 
 

@@ -33,7 +33,10 @@ from pydantic import Field
 from .._jit import kernel, routine, uncounted
 from ..drives import SPEED_AT_REST, DriveArrays, rest_sign
 from ..errors import InputError
-from .base import ModelFile, Parameters, RobotModel, build_parameters, joint_trajectory, operational_trajectory, task_inertia
+from .base import (
+    ModelFile, Parameters, RobotModel, build_parameters, joint_trajectory, operational_trajectory, task_inertia,
+    tool_path,
+)
 from .card import TCP_FRAME, Card, build_model
 from .chain import (
     PRISMATIC,
@@ -582,12 +585,26 @@ def _joint_path(k, q, qd, qdd, out, pos, full, s):
         if not within_joint_limits(k, s.q, s.qd):
             return False
         joint_torques_into(k, s, out, t)
-    if full:
-        for t in range(q.shape[1]):
-            for j in range(q.shape[0]):
-                s.q[j] = q[j, t]
-            tool_pose(k.chain, s.q, s.w, s.R, s.p)
-            pos[0, t], pos[1, t], pos[2, t] = s.p[0], s.p[1], s.p[2]
+    return _tool_path(k, q, qd, pos, s) if full else True
+
+
+@routine
+def serial_tool_path(k, q, qd, work, pos):
+    """The tool path pos (3, n_t) [m] of the joint path q (n, n_t), the hook
+    :func:`~taskenergy.robots.base.tool_path`; False where a sample leaves the joint limits."""
+    return _tool_path(k, q, qd, pos, ik_scratch(k))
+
+
+@uncounted
+def _tool_path(k, q, qd, pos, s):
+    """The loop of :func:`serial_tool_path` over the samples, without reference counting."""
+    for t in range(q.shape[1]):
+        for j in range(q.shape[0]):
+            s.q[j], s.qd[j] = q[j, t], qd[j, t]
+        if not within_joint_limits(k, s.q, s.qd):
+            return False
+        tool_pose(k.chain, s.q, s.w, s.R, s.p)
+        pos[0, t], pos[1, t], pos[2, t] = s.p[0], s.p[1], s.p[2]
     return True
 
 
@@ -651,6 +668,13 @@ def _serial_operational_trajectory(k, p, pd, pdd, work, out, full):
 def _serial_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     if _is_serial(k):
         return lambda k, q, qd, qdd, work, out, pos, full: serial_joint(k, q, qd, qdd, work, out, pos, full)
+    return None
+
+
+@overload(tool_path, jit_options={"cache": True, "error_model": "numpy"})
+def _serial_tool_path(k, q, qd, work, pos):
+    if _is_serial(k):
+        return lambda k, q, qd, work, pos: serial_tool_path(k, q, qd, work, pos)
     return None
 
 
