@@ -956,6 +956,10 @@ class Par4(RobotModel):
         q : (..., 4) [rad] -> p : (..., 3) [m]; NaN where Newton does not
         converge.  The rotation vartheta is solved for too (``last_vartheta``)
         and must come out ~0 for joint values produced by :meth:`inverse_kinematics`.
+        Each point starts from vartheta = 0: for joint values whose pose has a
+        rotation, Newton can reach the other assembly mode (platform above the
+        base); along a path, the joint-space hooks track the pose from sample
+        to sample instead.
         """
         q = np.asarray(q, dtype=float)
         flat = np.ascontiguousarray(q.reshape(-1, 4))
