@@ -4,8 +4,8 @@ Run: python benchmarks/bench_speed.py [--repeat 5] [--no-compile]
 Each map is timed warm (compiled code cached on disk and loaded), the median
 of ``--repeat`` runs, on one thread and on all threads (NUMBA_NUM_THREADS),
 with the ratio between them; then the maps with samples chosen by
-``rtol=1e-3`` against the paper's fixed counts, with their largest error
-against a 10,000-sample reference.  The compile time is measured in a fresh
+``rtol=1e-3`` against the paper's fixed counts (timed on the same grids), with
+their largest error on a 40 x 40 grid against a 10,000-sample reference.  The compile time is measured in a fresh
 process with an empty numba cache.
 """
 
@@ -81,18 +81,27 @@ def main() -> None:
                   f"{parallel.default_threads()} threads {tn:.4f} s (min {lon:.4f}, max {hin:.4f}); "
                   f"speedup {t1 / tn:.2f}" + (f"; energy / TEI time {energy_time / t1:.2f}" if kind else ""))
             energy_time = t1
-    print("rtol = 1e-3 against the paper's samples, all threads (40 x 40 grids; error vs 10,000 samples):")
+    print("rtol = 1e-3 against the paper's samples: largest error on a 40 x 40 grid against 10,000 "
+          "samples; time on the 100 x 100 grid, one thread and all threads:")
     for name, (robot_name, _, grid, n) in MAPS.items():
         robot, task = get_robot(robot_name), tasks[name]
         coarse = {k: (np.linspace(v[0], v[-1], 40) if np.size(v) > 1 else v) for k, v in grid.items()}
         reference = energy_map(robot, task.model_copy(update={"n_samples": 10_000}), **coarse)
         scale = np.maximum(np.abs(reference.energy), np.abs(reference.E_c))
+        line = []
         for label, kw in ((f"{n} samples", {}), ("rtol 1e-3", {"rtol": 1e-3})):
-            t, _, _ = timed(lambda: energy_map(robot, task, **coarse, **kw), args.repeat)
             ds = energy_map(robot, task, **coarse, **kw)
             err = max(float(np.nanmax(np.abs(ds[v] - reference[v]) / scale)) for v in ("energy", "E_c", "E_e", "E_r"))
-            print(f"  {name} {label}: {t:.4f} s, largest relative error {err:.2g}")
-
+            chosen = f" (start {ds.attrs['n_samples_start']}, {ds.attrs['n_refined']} of {ds.energy.size} refined)" if kw else ""
+            line.append(f"{label}: largest relative error {err:.2g}{chosen}")
+        print(f"  {name}: " + "; ".join(line))
+        for threads in (1, parallel.default_threads()):
+            parallel.set_threads(threads)
+            paper, chosen = (timed(lambda: energy_map(robot, task, **grid, **kw), args.repeat)[0]
+                             for kw in ({}, {"rtol": 1e-3}))  # fmt: skip
+            print(f"    {threads} thread(s): {n} samples {paper:.4f} s, rtol 1e-3 {chosen:.4f} s, "
+                  f"paper time / rtol time {paper / chosen:.2f}")
+        parallel.set_threads(None)
 
 if __name__ == "__main__":
     main()

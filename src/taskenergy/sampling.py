@@ -9,9 +9,9 @@ integrates with every other node, twice the step
 (Richardson), an estimate that costs no extra dynamics.  The kinks where a
 motor's power changes sign inside a step make the constant of h^2 differ
 between the two grids, so the estimate kept is |E_2h - E_h| itself, three
-times the asymptotic one, and a placement is done when it is below
-``SAFETY * rtol`` for every reported total (drawn energy, E_c, E_e, E_r),
-relative to the placement's energy.  The first pass uses
+times the asymptotic one, and a placement is done when it is at most
+``rtol`` for every reported total (drawn energy, E_c, E_e, E_r), relative
+to the placement's energy.  The first pass uses
 :func:`start_samples`, the count that meets rtol on typical moves of the
 papers' robots; the placements that do not meet it are recomputed with twice
 the samples, and so on, up to :data:`MAX_SAMPLES` (paths close to a
@@ -30,9 +30,6 @@ import numpy as np
 
 from .errors import InputError
 
-#: Fraction of rtol the estimate must reach (margin for the integrand's jumps).
-SAFETY = 0.5
-
 #: Fewest samples of the first pass, and the most a task may have.
 MIN_SAMPLES = 33
 MAX_SAMPLES = 65_536
@@ -43,9 +40,10 @@ ERROR_CONSTANT = 3.0
 
 
 def start_samples(rtol: float) -> int:
-    """Samples of the first pass: the n with ERROR_CONSTANT / n^2 = rtol / 6 (the estimate's
-    factor 3 times the SAFETY margin 2), within [MIN_SAMPLES, MAX_SAMPLES]."""
-    return int(min(MAX_SAMPLES, max(MIN_SAMPLES, math.ceil(math.sqrt(6.0 * ERROR_CONSTANT / rtol)))))
+    """Samples of the first pass: the n whose estimate 3 ERROR_CONSTANT / n^2 (three times the
+    asymptotic error) is rtol, within [MIN_SAMPLES, MAX_SAMPLES]."""
+    n = math.ceil(math.sqrt(3.0 * ERROR_CONSTANT / rtol))
+    return int(min(MAX_SAMPLES, max(MIN_SAMPLES, n)))
 
 
 @dataclass(frozen=True)
@@ -70,7 +68,7 @@ class Refinement:
             "n_samples_min": int(self.n_samples.min()),
             "n_samples_start": self.start,
             "n_refined": int((self.n_samples > self.start).sum()),
-            "n_unconverged": int((err > SAFETY * self.rtol).sum()),
+            "n_unconverged": int((err > self.rtol).sum()),
         }
 
 
@@ -101,7 +99,7 @@ def refine(
     evaluate: Callable[[int, np.ndarray], tuple[np.ndarray, np.ndarray, Any, int]],
     keep: Callable[[np.ndarray, Any], None],
 ) -> Refinement:
-    """Refine the samples of ``n`` placements until each one's estimate is below SAFETY * rtol.
+    """Refine the samples of ``n`` placements until each one's estimate is at most rtol.
 
     ``evaluate(m, idx)`` computes placements ``idx`` with about ``m`` samples and
     returns their (k, len(idx)) energies, the same with twice the step, a
@@ -117,7 +115,7 @@ def refine(
         keep(idx, payload)
         est = richardson_error(coarse, fine)
         samples[idx], error[idx] = used, est
-        again = est > SAFETY * rtol  # NaN (infeasible) is not refined
+        again = est > rtol  # NaN (infeasible) is not refined
         if not again.any() or 2 * m > MAX_SAMPLES:
             return Refinement(samples, error, rtol, start or used)
         start = start or used
