@@ -97,6 +97,7 @@ def test_no_traceback_for_any_typed_input(data, hostile_dir):
 #: naming the option or field.
 REFUSED = [
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--time", "0"], "--time"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--time", "1e-300"], "--time"),
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--length", "0"], "--length"),
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--samples", "0"], "--samples"),
     (["map", "par4", "--samples", "0"], "--samples"),
@@ -192,9 +193,9 @@ def test_overrides_are_recorded_in_every_output(tmp_path):
 
 
 def test_limits_flag_an_impossible_trajectory(tmp_path):
-    """--time 1e-6 is flagged: unchecked without limits, NOT within them with limits set."""
+    """--time 0.002 (a 2 ms move) is flagged: unchecked without limits, NOT within them with limits set."""
     out = tmp_path / "t.json"
-    base = ["trajectory", "scara", "--d", "0.4", "--theta", "0.5", "--time", "1e-4", "--json", str(out)]
+    base = ["trajectory", "scara", "--d", "0.4", "--theta", "0.5", "--time", "0.002", "--json", str(out)]
     result = runner.invoke(app, base)
     assert result.exit_code == 0 and "not checked" in result.stdout
     assert json.loads(out.read_text())["limits_checked"] is False

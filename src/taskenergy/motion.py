@@ -25,6 +25,11 @@ class Samples(NamedTuple):
     w: np.ndarray
 
 
+#: Shortest and longest execution time of a move [s].  Below a millisecond no robot moves (the
+#: accelerations L/T^2 of a 0.1 m move pass 10^5 m/s^2) and the law's samples overflow for tiny T.
+T_MIN, T_MAX = 1e-3, 1e3
+
+
 class MotionLaw(ValidatedModel):
     """A rest-to-rest time law.
 
@@ -43,7 +48,7 @@ class MotionLaw(ValidatedModel):
     input_name: ClassVar[str] = "motion"
 
     kind: Literal["trapezoidal", "poly3", "poly5"] = "trapezoidal"
-    T: float = Field(0.150, gt=0, description="execution time [s]")
+    T: float = Field(0.150, ge=T_MIN, le=T_MAX, description="execution time [s]")
     accel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t1/T")
     decel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t3/T")
 

@@ -46,7 +46,7 @@ from .cases import cases_for
 from .cycles import CycleTask, task_energy
 from .energy import EnergyArrays
 from .errors import InputError, ValidatedModel
-from .motion import MotionLaw
+from .motion import T_MAX, T_MIN, MotionLaw
 from .optimize import check_bounds, check_fixed, optimize_placement
 from .provenance import map_attrs
 from .robots import RobotModel, get_robot
@@ -86,7 +86,7 @@ class TaskOptions(ValidatedModel):
 
     case: str | None = Field(None, description="named case whose task gives the defaults")
     L: float | None = Field(None, gt=0, description="path length [m]")
-    T: float | None = Field(None, gt=0, le=1e3, description="execution time [s]")
+    T: float | None = Field(None, ge=T_MIN, le=T_MAX, description="execution time [s]")
     accel: float | None = Field(None, gt=0, lt=1, description="t1/T (trapezoidal law)")
     decel: float | None = Field(None, gt=0, lt=1, description="t3/T (trapezoidal law)")
     law: Literal["trapezoidal", "poly3", "poly5"] | None = None
