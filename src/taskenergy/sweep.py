@@ -32,9 +32,10 @@ if TYPE_CHECKING:  # imported where a Dataset is made: a trajectory needs no xar
 #: Order of the map dimensions when several placement variables vary.
 DIM_ORDER = ("phi", "z", "d", "theta")
 
-#: Placements per chunk: the per-placement buffers are ~0.5 kB each, and the
-#: per-sample buffers of a trajectory are reused across the chunk.
-DEFAULT_CHUNK = 4096
+#: Placements per chunk: the per-placement buffers are ~0.5 kB each (8 MB a chunk), and the
+#: per-sample buffers of a trajectory are reused across the chunk.  A chunk pays ~1 ms of
+#: Python (end points, law samples, sums) around its kernels: a 100 x 100 map is one chunk.
+DEFAULT_CHUNK = 16384
 
 ENERGY_DOC = {
     "energy": "energy drawn by the drives under the robot's regeneration mode",
