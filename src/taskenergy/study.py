@@ -833,9 +833,10 @@ def run_study(
 ) -> StudyRun:
     """Compute the study's pending blocks and write each into the store at ``out``.
 
-    ``started(pending, total)`` is called once the store is ready (before any
-    block runs); ``progress(k, failure)`` after each block is written (failure
-    None) or has failed.  A KeyboardInterrupt stops the run between two block
+    ``started(pending, total)`` is called once the blocks to compute are known
+    (before any runs; a new store's template is written after they are
+    submitted, while the first ones compute); ``progress(k, failure)`` after
+    each block is written (failure None) or has failed.  A KeyboardInterrupt stops the run between two block
     writes: the store stays consistent and a rerun resumes it.
     """
     import zarr
