@@ -30,3 +30,17 @@ def timed(fn: Callable[[], object], repeat: int, warm_up: bool = True) -> tuple[
         fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), min(times), max(times)
+
+
+def timed_in_turn(fns: dict[str, Callable[[], object]], repeat: int) -> dict[str, tuple[float, float, float]]:
+    """:func:`timed` of several functions whose calls take turns (one call of each per round, after
+    a warm-up call of each), so that a drift of the machine's speed hits them alike."""
+    for fn in fns.values():
+        fn()
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    return {name: (statistics.median(t), min(t), max(t)) for name, t in times.items()}

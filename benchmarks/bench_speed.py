@@ -3,7 +3,8 @@
 Run: python benchmarks/bench_speed.py [--repeat 5] [--no-compile]
 Each map is timed warm (compiled code cached on disk and loaded), the median
 of ``--repeat`` runs, on one thread and on all threads (NUMBA_NUM_THREADS),
-with the ratio between them; then the maps with samples chosen by
+the runs of the two taking turns (this machine's speed drifts), with the ratio
+between them; then the maps with samples chosen by
 ``rtol=1e-3`` against the paper's fixed counts (timed on the same grids), with
 their largest error on a 40 x 40 grid against a 10,000-sample reference.  The compile time is measured in a fresh
 process with an empty numba cache.
@@ -19,7 +20,7 @@ import tempfile
 from datetime import date
 
 import numpy as np
-from _common import machine, timed
+from _common import machine, timed_in_turn
 
 #: name -> (robot, task keywords, placement grid, samples); 100 x 100 placements each.
 SCARA_GRID = dict(d=np.linspace(0.1, 0.7, 100), phi=0.0, theta=np.linspace(0, np.pi, 100), z=-0.1)
@@ -30,6 +31,20 @@ MAPS = {
     "scara poly3 operational": ("scara", dict(L=0.28, law=dict(kind="poly3", T=0.8)), SCARA_GRID, 200),
     "scara poly3 joint": ("scara", dict(L=0.28, law=dict(kind="poly3", T=0.8), space="joint"), SCARA_GRID, 200),
 }
+
+
+def on_threads(threads: int, fn):
+    """``fn`` run on ``threads`` threads (the setting restored afterwards)."""
+    from taskenergy import parallel
+
+    def run():
+        parallel.set_threads(threads)
+        try:
+            return fn()
+        finally:
+            parallel.set_threads(None)
+
+    return run
 
 
 def compile_seconds() -> float:
@@ -71,11 +86,8 @@ def main() -> None:
         kinds = {"": dict(), " TEI map": dict(energy=False, tei=True)} if robot_name == "scara" else {"": dict()}
         energy_time = None
         for kind, extra in kinds.items():
-            times = {}
-            for threads in (1, parallel.default_threads()):
-                parallel.set_threads(threads)
-                times[threads] = timed(lambda: energy_map(robot, task, **grid, **extra), args.repeat)
-            parallel.set_threads(None)
+            times = timed_in_turn({threads: on_threads(threads, lambda: energy_map(robot, task, **grid, **extra))
+                                   for threads in (1, parallel.default_threads())}, args.repeat)  # fmt: skip
             (t1, lo1, hi1), (tn, lon, hin) = times[1], times[parallel.default_threads()]
             print(f"{name}{kind} {shape}x{n}: 1 thread {t1:.4f} s (min {lo1:.4f}, max {hi1:.4f}); "
                   f"{parallel.default_threads()} threads {tn:.4f} s (min {lon:.4f}, max {hin:.4f}); "
@@ -96,12 +108,11 @@ def main() -> None:
             line.append(f"{label}: largest relative error {err:.2g}{chosen}")
         print(f"  {name}: " + "; ".join(line))
         for threads in (1, parallel.default_threads()):
-            parallel.set_threads(threads)
-            paper, chosen = (timed(lambda: energy_map(robot, task, **grid, **kw), args.repeat)[0]
-                             for kw in ({}, {"rtol": 1e-3}))  # fmt: skip
+            times = timed_in_turn({label: on_threads(threads, lambda kw=kw: energy_map(robot, task, **grid, **kw))
+                                   for label, kw in (("paper", {}), ("rtol", {"rtol": 1e-3}))}, args.repeat)  # fmt: skip
+            paper, chosen = times["paper"][0], times["rtol"][0]
             print(f"    {threads} thread(s): {n} samples {paper:.4f} s, rtol 1e-3 {chosen:.4f} s, "
                   f"paper time / rtol time {paper / chosen:.2f}")
-        parallel.set_threads(None)
 
 if __name__ == "__main__":
     main()
