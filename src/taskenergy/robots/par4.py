@@ -684,8 +684,8 @@ def _forward_kinematics_points(k, q, work, X):
 @kernel
 def _joint_trig(q, work):
     """cos q_i, sin q_i of the joint path q (4, n) into the rows _CQ, _SQ of ``work``."""
-    for t in range(q.shape[1]):
-        for i in range(4):
+    for i in range(4):
+        for t in range(q.shape[1]):
             work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
 
 
@@ -814,9 +814,7 @@ def par4_task_inertia(k, p, q, have_q, work, G):
     c4, s4 = 1.0, 0.0
     m = k.m_inertia + k.m_p
     if have_q:
-        for i in range(4):
-            for t in range(n):
-                work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
+        _joint_trig(q, work)
     else:
         for i in range(4):
             for t in range(n):
