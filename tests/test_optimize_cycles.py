@@ -111,6 +111,22 @@ def test_dwell_costs_the_holding_power(par4):
     assert float(e1.breakdown["friction"][0]) == 0.0 and float(e1.breakdown["copper"][0]) > 0
 
 
+@pytest.mark.parametrize(("name", "P"), [("par4", (0.1, 0.2, -0.9)), ("scara", (0.4, 0.1, -0.1)), ("ur5", (0.4, 0.1, 0.3))])
+def test_holding_costs_the_same_in_either_space(name, P):
+    """At rest a joint-space and an operational-space plan are the same standstill: the holding
+    energies agree (hold_energy runs the caller's space so that a first run compiles one kernel)."""
+    import taskenergy
+    from taskenergy.pipeline import hold_energy
+
+    robot = taskenergy.get_robot(name)
+    at = np.array([P])
+    op, joint = (hold_energy(robot, at, 0.7, space) for space in ("operational", "joint"))
+    assert op.feasible[0] and joint.feasible[0] and float(op.E_c.sum()) > 0
+    tiny = 1e-12 * float(op.E_c.sum())  # a joint that holds nothing: round-off of zero
+    np.testing.assert_allclose(joint.E_c, op.E_c, rtol=1e-10, atol=tiny)
+    np.testing.assert_allclose(joint.E_r, op.E_r, rtol=1e-10, atol=tiny)
+
+
 ONE_MOVE = '[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.1\n'
 
 

@@ -168,7 +168,7 @@ def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z) -> Cycle
     moves, dwells, parts = [], [], []
     for k, wp in enumerate(cycle.waypoints):
         if wp.dwell > 0:
-            e = hold_energy(robot, P[:, k], wp.dwell)
+            e = hold_energy(robot, P[:, k], wp.dwell, cycle.moves[min(k, len(cycle.moves) - 1)].space)
             dwells.append(e)
             parts.append(e)
         else:

@@ -370,12 +370,14 @@ def run_segment(
     return PipelineResult(energy, hists, A, B)
 
 
-def hold_energy(robot: RobotModel, P: np.ndarray, T: float) -> EnergyArrays:
+def hold_energy(robot: RobotModel, P: np.ndarray, T: float, space: str) -> EnergyArrays:
     """Energies of holding the end effector at rest at P (n, 3) [m] for T [s].
 
     The drives' currents at rest carry only the static load (gravity on the
     vertical axis, for the SCARA the quill), so this is the holding power
-    times T; a dwell of a cycle is exactly this.
+    times T; a dwell of a cycle is exactly this.  ``space`` ("operational" or
+    "joint") picks the compiled kernel: both give the holding power, and the
+    caller's own space compiles nothing more on a first run.
     """
-    rest = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=T), n_samples=3)  # any law: at rest
+    rest = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=T), n_samples=3, space=space)  # any law: at rest
     return run_segment(robot, rest, P, P).energy

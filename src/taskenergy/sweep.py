@@ -415,6 +415,6 @@ def simulate(
         breakdown={k: float(v[0]) for k, v in e.breakdown_of(mode).items()},
         regeneration=mode, feasible=bool(e.feasible[0]),
         within_limits=bool(within_limits(robot, e.peak_torque, e.peak_current)[0]),
-        E_hold=float(hold_energy(robot, res.A, task.law.T).drawn(mode)[0]),
+        E_hold=float(hold_energy(robot, res.A, task.law.T, task.space).drawn(mode)[0]),
         n_samples=task.n_samples, error_estimate=error,
     )  # fmt: skip

@@ -525,7 +525,7 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
     return _platform_regular(k, work, n)
 
 
-@overload(operational_trajectory, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+@overload(operational_trajectory, jit_options={"cache": True, "error_model": "numpy"})
 def _par4_operational_trajectory(k, p, pd, pdd, work, out, full):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, p, pd, pdd, work, out, full: par4_trajectory(k, p, pd, pdd, work, out, full)

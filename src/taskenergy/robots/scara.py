@@ -620,28 +620,28 @@ def _is_scara(k) -> bool:
     return isinstance(k, types.BaseNamedTuple) and k.instance_class is ScaraKernel
 
 
-@overload(operational_trajectory, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+@overload(operational_trajectory, jit_options={"cache": True, "error_model": "numpy"})
 def _scara_operational_trajectory(k, p, pd, pdd, work, out, full):
     if _is_scara(k):
         return lambda k, p, pd, pdd, work, out, full: scara_operational(k, p, pd, pdd, work, out, full)
     return None
 
 
-@overload(joint_trajectory, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+@overload(joint_trajectory, jit_options={"cache": True, "error_model": "numpy"})
 def _scara_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     if _is_scara(k):
         return lambda k, q, qd, qdd, work, out, pos, full: scara_joint(k, q, qd, qdd, work, out, pos, full)
     return None
 
 
-@overload(tool_path, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+@overload(tool_path, jit_options={"cache": True, "error_model": "numpy"})
 def _scara_tool_path(k, q, qd, work, pos):
     if _is_scara(k):
         return lambda k, q, qd, work, pos: scara_tool_path(k, q, pos)
     return None
 
 
-@overload(task_inertia, inline="always", jit_options={"cache": True, "error_model": "numpy"})
+@overload(task_inertia, jit_options={"cache": True, "error_model": "numpy"})
 def _scara_task_inertia(k, p, q, have_q, work, G):
     if _is_scara(k):
         return lambda k, p, q, have_q, work, G: scara_task_inertia(k, p, q, have_q, work, G)
