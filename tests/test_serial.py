@@ -393,30 +393,3 @@ def test_mjcf_card_equals_the_same_arm_in_urdf(tmp_path):
     np.testing.assert_array_equal(maps[0].feasible.values, maps[1].feasible.values)
     assert maps[0].feasible.values.any()
     np.testing.assert_allclose(maps[0].energy.values, maps[1].energy.values, rtol=1e-9)
-
-
-_MAP_SCRIPT = """
-import sys, numpy as np
-from taskenergy import get_robot
-from taskenergy.cases import cases_for
-from taskenergy.sweep import energy_map
-case = cases_for("ur5")["pick"]
-ds = energy_map(get_robot("ur5"), case.task(40), **case.grid(8))
-np.save(sys.argv[1], np.stack([ds.energy.values, ds.E_c.values, ds.E_r.values]))
-"""
-
-
-def test_code_just_compiled_and_code_loaded_from_the_cache_agree_bitwise(tmp_path):
-    """A serial arm's hooks are called, not inlined (robots/serial.py): the energies of the process
-    that compiles them and of a later one that loads them from the disk cache are the same bits
-    (they were 1 ulp apart while the hooks' sums could be re-associated, _jit.py)."""
-    import os
-    import subprocess
-    import sys
-
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    for name in ("compiled", "cached"):
-        subprocess.run([sys.executable, "-c", _MAP_SCRIPT, str(tmp_path / f"{name}.npy")], env=env, check=True)
-    compiled, cached = np.load(tmp_path / "compiled.npy"), np.load(tmp_path / "cached.npy")
-    assert np.isfinite(compiled).sum() > 100
-    assert np.array_equal(compiled, cached, equal_nan=True)

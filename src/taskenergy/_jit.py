@@ -16,13 +16,20 @@ and signed-zero freedom, but not ``nnan``/``ninf``: the kernels mark
 unreachable samples with NaN and must keep seeing them.
 """
 
+import functools
 import hashlib
+import importlib
 import os
+import pickle
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
 import llvmlite.binding as llvm
 import numba
 from numba import njit
+from numba.core.typing.typeof import Purpose
 
 
 def _cache_dir() -> Path:
@@ -90,3 +97,80 @@ _LINKED = _FASTMATH - {"reassoc"}
 linked_kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath=_LINKED)
 linked_routine = njit(cache=True, error_model="numpy", nogil=True, fastmath=_LINKED)
 linked_uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_LINKED, _nrt=False)
+
+
+# --------------------------------------------------------------------------
+# Kernels called from Python: compiled in a child process
+# --------------------------------------------------------------------------
+
+_BUILD_LOCK = threading.Lock()
+
+
+class Entry:
+    """A compiled kernel that Python calls (a batch over placements), built in a child process.
+
+    The first call with new argument types in a process whose disk cache lacks them runs a
+    child Python that compiles them into the cache; this process then loads them from there,
+    like every later one.  So no process ever runs code it compiled itself: the code that a
+    process has just compiled is linked with the freshly compiled code of the functions it
+    calls, which the optimiser may fuse and re-associate otherwise than the cached code, and
+    a process that had compiled anything (even another robot's kernel) gave energies up to
+    1 ulp apart from one that loaded everything (2026-12-16: 348 of 1524 of a SCARA map,
+    3992 of 16200 of a Par4 map; docs/model-notes.md).  A child that fails (no cache folder
+    can be written, no process can be started) leaves the compile to this process.
+    """
+
+    def __init__(self, dispatcher) -> None:
+        self.dispatcher = dispatcher
+        functools.update_wrapper(self, dispatcher.py_func)
+        self._built: set[tuple] = set()
+
+    def __call__(self, *args):
+        signature = tuple(numba.typeof(a, Purpose.argument) for a in args)
+        if signature not in self._built:
+            with _BUILD_LOCK:  # the threads of one batch wait for one build
+                if signature not in self._built:
+                    _build(self, signature)
+                    self._built.add(signature)
+        return self.dispatcher(*args)
+
+
+def entry(dispatcher) -> Entry:
+    """Mark a compiled kernel (any policy above) as one that Python calls: see :class:`Entry`.
+
+    Under ``NUMBA_DISABLE_JIT`` (a plain Python function) it stays as it is.
+    """
+    return Entry(dispatcher) if hasattr(dispatcher, "py_func") else dispatcher
+
+
+def _marker(name: str, signature: tuple) -> Path:
+    """The file that says the cache holds ``name`` compiled for ``signature`` on this CPU."""
+    cpu = llvm.get_host_cpu_name(), llvm.get_host_cpu_features().flatten()
+    key = repr((name, signature, numba.__version__, cpu))
+    return cache_folder() / "built" / hashlib.sha256(key.encode()).hexdigest()[:32]
+
+
+def _build(kernel_entry: Entry, signature: tuple) -> None:
+    py = kernel_entry.dispatcher.py_func
+    name = f"{py.__module__}:{py.__qualname__}"
+    if _marker(name, signature).exists():
+        return
+    package_root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_folder()),
+           "PYTHONPATH": os.pathsep.join(filter(None, (package_root, os.environ.get("PYTHONPATH"))))}  # fmt: skip
+    try:
+        subprocess.run([sys.executable, "-c", "from taskenergy._jit import build_here; build_here()"],
+                       input=pickle.dumps((name, signature)), env=env, check=True, capture_output=True)  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        pass  # the call below compiles in this process
+
+
+def build_here() -> None:
+    """The child: compile the kernel named on stdin into the disk cache, then leave the marker."""
+    name, signature = pickle.loads(sys.stdin.buffer.read())
+    module, qualname = name.split(":")
+    kernel_entry = getattr(importlib.import_module(module), qualname)
+    kernel_entry.dispatcher.compile(signature)
+    marker = _marker(name, signature)
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.touch()

@@ -14,7 +14,7 @@ from typing import Literal
 
 import numpy as np
 
-from ._jit import kernel
+from ._jit import entry, kernel
 from .parallel import for_blocks
 from .pipeline import joint_endpoints, joint_line
 from .robots.base import WORK_ROWS, RobotModel, task_inertia, tool_path
@@ -25,7 +25,6 @@ from .tasks import SegmentTask
 LeiForm = Literal["sqrt", "square"]
 
 
-@kernel
 def ellipse_axes(Gxx, Gxy, Gyy):
     """Semi-axes a >= b [1/sqrt(kg)] and major-axis angle phi [rad] of v^T G v = 1.
 
@@ -71,6 +70,7 @@ def _tei_mean(G, ux, uy, w, square):
     return acc / w.sum()
 
 
+@entry
 @kernel
 def _tei_operational(robot, A, B, s, w, square, Q, tei, ok):
     """TEI of straight operational-space paths from A to B (n, 3): direction constant.
@@ -120,6 +120,7 @@ def _tangent(p: np.ndarray, lo: int, hi: int, k: int, ux: np.ndarray, uy: np.nda
     return 1 if norm > 0.0 else 0
 
 
+@entry
 @kernel
 def _tei_joint(robot, qA, qB, s, sd, sdd, w, square, tei, ok):
     """TEI of straight joint-space paths between qA and qB (n, n_joints).

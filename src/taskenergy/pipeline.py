@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel, routine
+from ._jit import entry, kernel, routine
 from .drives import SPEED_AT_REST
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
 from .motion import MotionLaw
@@ -230,6 +230,7 @@ def operational_line(
             path[2, c, k] = sdd[k] * dc
 
 
+@entry
 @kernel
 def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
     n_p, n_j, n_t = A.shape[0], res[0].shape[1], s.shape[0]
@@ -268,6 +269,7 @@ def joint_line(qA, qB, s, sd, sdd, a, path):
     return good
 
 
+@entry
 @kernel
 def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
     n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]

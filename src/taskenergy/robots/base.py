@@ -22,7 +22,7 @@ from typing import Any, ClassVar, Literal, Self, TypeVar
 import numpy as np
 from pydantic import Field, PositiveFloat, ValidationError
 
-from .._jit import kernel
+from .._jit import entry, kernel
 from ..drives import DriveArrays
 from ..errors import InputError, StrictInput, describe_validation_error
 
@@ -271,6 +271,7 @@ def task_inertia(robot, p, q, have_q, work, G):
 WORK_ROWS = 48
 
 
+@entry
 @kernel
 def _batch_operational(robot, p, pd, pdd, out, ok):
     n_p, _, n_t = p.shape
@@ -281,6 +282,7 @@ def _batch_operational(robot, p, pd, pdd, out, ok):
             out[a] = np.nan
 
 
+@entry
 @kernel
 def _batch_joint(robot, q, qd, qdd, out, pos, ok):
     n_p, _, n_t = q.shape
@@ -292,6 +294,7 @@ def _batch_joint(robot, q, qd, qdd, out, pos, ok):
             pos[a] = np.nan
 
 
+@entry
 @kernel
 def _batch_inertia(robot, p, q, have_q, G, ok):
     n_p, _, n_t = p.shape

@@ -52,7 +52,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import linked_kernel
+from .._jit import entry, linked_kernel
 from ..errors import InputError
 from ..sincos import sincos
 
@@ -723,6 +723,7 @@ def crba(c, q, w, M):
 # --------------------------------------------------------------------------
 
 
+@entry
 @linked_kernel
 def _fk_batch(c, q, R, p):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
@@ -730,6 +731,7 @@ def _fk_batch(c, q, R, p):
         tool_pose(c, q[k], w, R[k], p[k])
 
 
+@entry
 @linked_kernel
 def _jacobian_batch(c, q, J):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
@@ -739,6 +741,7 @@ def _jacobian_batch(c, q, J):
         tool_jacobian(c, q[k], w, R, p, J[k])
 
 
+@entry
 @linked_kernel
 def _bias_batch(c, q, qd, out):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
@@ -746,6 +749,7 @@ def _bias_batch(c, q, qd, out):
         tool_bias_acceleration(c, q[k], qd[k], w, out[k])
 
 
+@entry
 @linked_kernel
 def _rnea_batch(c, q, qd, qdd, tau, tau_g):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
@@ -753,6 +757,7 @@ def _rnea_batch(c, q, qd, qdd, tau, tau_g):
         rnea(c, q[k], qd[k], qdd[k], w, tau[k], tau_g[k])
 
 
+@entry
 @linked_kernel
 def _crba_batch(c, q, M):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))

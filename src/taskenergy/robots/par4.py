@@ -28,7 +28,7 @@ from numba import njit, types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import kernel
+from .._jit import entry, kernel
 from ..drives import DriveArrays
 from .base import WORK_ROWS, Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia, tool_path
 
@@ -669,6 +669,7 @@ def _forward_kinematics_cold(k, work):
     return x0, y0, z0, 0.0
 
 
+@entry
 @kernel
 def _forward_kinematics_points(k, q, work, X):
     """Pose X (n, 4) = (x, y, z, vartheta) of independent joint vectors q (n, 4):
@@ -846,6 +847,7 @@ def _par4_task_inertia(k, p, q, have_q, work, G):
     return None
 
 
+@entry
 @kernel
 def _closure_kernel(q, X, x_P, y_P, z_P, dl, dh, r_u, r_l, z_e, l, h, printed_arcsin, residual, out):
     """Per point and leg: the IK joint angle (Eq. 6) or the closure residual (Eq. 3)."""

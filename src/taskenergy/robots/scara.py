@@ -34,7 +34,7 @@ from numba import types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import kernel
+from .._jit import entry, kernel
 from ..drives import DriveArrays
 from ..sincos import sincos
 from .base import Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia, tool_path
@@ -274,7 +274,6 @@ def joint_acceleration(j11, j12, j21, j22, inv_det, xdd, ydd, zdd, jdx, jdy):
 # --------------------------------------------------------------------------
 
 
-@kernel
 def link_inertia(m, l, a, rod):
     """Moment of inertia I_li [kg m^2] of link i about its centre of mass: SCARA paper, Eq. 14.
 
@@ -284,7 +283,6 @@ def link_inertia(m, l, a, rod):
     return m * a * a / 12.0 if rod else 0.5 * m * l * l
 
 
-@kernel
 def inertia_coefficients(a1, a2, l1, l2, h2, m_l1, m_l2, m_m2, m_m3, m_q, I_l1, I_l2, J_r1, J_r2, J_r3):
     """Constant coefficients of M(q): SCARA paper, Eq. 14 summed over the lumped bodies.
 
@@ -424,7 +422,6 @@ def within_joint_limits(q2, q3, q2_max, q3_max):
 # --------------------------------------------------------------------------
 
 
-@kernel
 def reduction_ratio(k_r, lead, screw, printed):
     """K_r of Eq. 18 (SCARA paper), motor speed / joint speed [-] or [rad/m].
 
@@ -438,7 +435,6 @@ def reduction_ratio(k_r, lead, screw, printed):
     return gear * 2.0 * np.pi / lead if screw else gear
 
 
-@kernel
 def pmsm_equivalent(R, k_e, k_t, printed_emf):
     """DC-equivalent constants (R_eff, K_e_eff, K_t) of a q-axis PMSM: SCARA paper, Eqs. 19-23.
 
@@ -653,6 +649,7 @@ def _scara_task_inertia(k, p, q, have_q, work, G):
 # --------------------------------------------------------------------------
 
 
+@entry
 @kernel
 def _ik_kernel(k, p, out):
     for a in range(p.shape[0]):
@@ -661,12 +658,14 @@ def _ik_kernel(k, p, out):
         out[a, 0], out[a, 1], out[a, 2] = np.arctan2(s1, c1) + bad, np.arctan2(s2, c2) + bad, q3 + bad
 
 
+@entry
 @kernel
 def _fk_kernel(k, q, out):
     for a in range(q.shape[0]):
         out[a, 0], out[a, 1], out[a, 2] = forward_kinematics(q[a, 0], q[a, 1], q[a, 2], k.a1, k.a2, k.z0)
 
 
+@entry
 @kernel
 def _jacobian_kernel(k, q, out):
     for a in range(q.shape[0]):
@@ -675,6 +674,7 @@ def _jacobian_kernel(k, q, out):
         out[a, 2, 2], out[a, 5, 0], out[a, 5, 1] = -1.0, 1.0, 1.0
 
 
+@entry
 @kernel
 def _mass_kernel(k, q, out):
     for a in range(q.shape[0]):
@@ -682,6 +682,7 @@ def _mass_kernel(k, q, out):
         out[a, 0, 0], out[a, 0, 1], out[a, 1, 0], out[a, 1, 1], out[a, 2, 2] = M11, M12, M12, M22, M33
 
 
+@entry
 @kernel
 def _dynamics_kernel(k, q, qd, qdd, friction, out):
     for a in range(q.shape[0]):

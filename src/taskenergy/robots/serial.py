@@ -30,7 +30,7 @@ from numba import types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import linked_kernel, linked_routine, linked_uncounted
+from .._jit import entry, linked_kernel, linked_routine, linked_uncounted
 from ..drives import SPEED_AT_REST, DriveArrays, rest_sign
 from ..errors import InputError
 from .base import (
@@ -702,6 +702,7 @@ def polish(k, x, y, z, s, steps):
             s.q[k.free[c]] += s.e[c]
 
 
+@entry
 @linked_routine
 def _ik_points(k, P, out):
     s = ik_scratch(k)
