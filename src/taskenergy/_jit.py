@@ -14,6 +14,10 @@ module compiles afresh instead of running stale code.  An explicit
 ``fastmath`` allows contraction into FMAs, reciprocal division, reassociation
 and signed-zero freedom, but not ``nnan``/``ninf``: the kernels mark
 unreachable samples with NaN and must keep seeing them.
+
+The kernels that Python calls are marked :func:`entry`: they are compiled in a
+child process and every process runs them as loaded from the disk cache, so
+the same inputs give the same bits in every process (:class:`Entry`).
 """
 
 import functools
@@ -84,19 +88,6 @@ routine = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH)
 #: from a tuple field, and its pruner keeps them inside branches: half of the serial-arm
 #: operational hook's time (2165 -> 1263 ns per UR5 sample, 2026-12-16).
 uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH, _nrt=False)
-
-# The three policies without re-association (``reassoc``), for the code of a function that is
-# called, not inlined: the serial arms' hooks and everything they inline (robots/chain.py,
-# robots/serial.py).  A called function is linked into its caller and optimised once more there;
-# where its sums may be re-associated, that second optimisation chose other orders than the
-# first, and the code a process had just compiled and the code a later process loaded from the
-# cache gave energies 1 ulp apart (115 of 288 of a UR5 map, 2026-12-16; 0 without reassoc, at
-# the same speed).  Numba lowers inlined code with the inlined function's own flags, so the
-# policy belongs to every function whose code ends up inside a called one.
-_LINKED = _FASTMATH - {"reassoc"}
-linked_kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath=_LINKED)
-linked_routine = njit(cache=True, error_model="numpy", nogil=True, fastmath=_LINKED)
-linked_uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_LINKED, _nrt=False)
 
 
 # --------------------------------------------------------------------------

@@ -52,7 +52,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import entry, linked_kernel
+from .._jit import entry, kernel
 from ..errors import InputError
 from ..sincos import sincos
 
@@ -256,18 +256,18 @@ def pin_configuration(model, q: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------
 
 
-@linked_kernel
+@kernel
 def chain_work_rows(n):
     """Rows of the scratch array ``w`` for an n-joint chain (its columns: ``CHAIN_WORK_COLS``)."""
     return max(n, 1)
 
 
-@linked_kernel
+@kernel
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@linked_kernel
+@kernel
 def _times_axis_rotation(m00, m01, m02, m10, m11, m12, m20, m21, m22, ex, ey, ez, cq, sq):
     """M Rot(e, q), row-major entries, for M given by its entries and the unit axis e.
 
@@ -308,7 +308,7 @@ def _times_axis_rotation(m00, m01, m02, m10, m11, m12, m20, m21, m22, ex, ey, ez
     return r00, r01, r02, r10, r11, r12, r20, r21, r22
 
 
-@linked_kernel
+@kernel
 def _mul_rm(a00, a01, a02, a10, a11, a12, a20, a21, a22, B):
     """A B for A given by its entries and B a (3, 3) array, row-major entries."""
     b00, b01, b02 = B[0, 0], B[0, 1], B[0, 2]
@@ -326,7 +326,7 @@ def _mul_rm(a00, a01, a02, a10, a11, a12, a20, a21, a22, B):
 # --------------------------------------------------------------------------
 
 
-@linked_kernel
+@kernel
 def _world_kinematics(c, q, w):
     """World placement of every joint frame: w[i, 0:9] rotation (row-major), 9:12 origin, 12:15 axis.
 
@@ -366,7 +366,7 @@ def _world_kinematics(c, q, w):
     return r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz
 
 
-@linked_kernel
+@kernel
 def _tool_from_last(c, r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz, R, p):
     """Tool pose T_{n-1} (R_tool, p_tool) into R, p; returns the tool position."""
     R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2] = _mul_rm(
@@ -380,7 +380,7 @@ def _tool_from_last(c, r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz, 
     return px, py, pz
 
 
-@linked_kernel
+@kernel
 def tool_pose(c, q, w, R, p):
     """Forward kinematics: the tool frame's pose in the world.
 
@@ -400,7 +400,7 @@ def tool_pose(c, q, w, R, p):
     _tool_from_last(c, r00, r01, r02, r10, r11, r12, r20, r21, r22, ox, oy, oz, R, p)
 
 
-@linked_kernel
+@kernel
 def tool_jacobian(c, q, w, R, p, J):
     """Tool pose and geometric Jacobian in world axes at the tool point.
 
@@ -431,7 +431,7 @@ def tool_jacobian(c, q, w, R, p, J):
             J[3, j], J[4, j], J[5, j] = 0.0, 0.0, 0.0
 
 
-@linked_kernel
+@kernel
 def tool_bias_acceleration(c, q, qd, w, out6):
     """Classical acceleration of the tool at zero joint acceleration, ``Jdot qd``.
 
@@ -456,7 +456,7 @@ def tool_bias_acceleration(c, q, qd, w, out6):
     tool_bias_from_work(c, qd, w, out6)
 
 
-@linked_kernel
+@kernel
 def tool_bias_from_work(c, qd, w, out6):
     """:func:`tool_bias_acceleration` reusing the joint frames already in ``w``.
 
@@ -514,7 +514,7 @@ def tool_bias_from_work(c, qd, w, out6):
 # --------------------------------------------------------------------------
 
 
-@linked_kernel
+@kernel
 def _inward_wrench(child, row, off, fx, fy, fz, nx, ny, nz):
     """One inward step of the Newton-Euler recursion: the wrench (f, n) that the child body
     receives, brought into this frame (child rows 0-11: R, p of the child in this frame) and added
@@ -533,7 +533,7 @@ def _inward_wrench(child, row, off, fx, fy, fz, nx, ny, nz):
     )  # fmt: skip
 
 
-@linked_kernel
+@kernel
 def rnea(c, q, qd, qdd, w, tau, tau_g):
     """Inverse dynamics by the recursive Newton-Euler algorithm, with the gravity part.
 
@@ -647,7 +647,7 @@ def rnea(c, q, qd, qdd, w, tau, tau_g):
             tau_g[i] = e[0] * hx + e[1] * hy + e[2] * hz
 
 
-@linked_kernel
+@kernel
 def crba(c, q, w, M):
     """Joint-space inertia matrix by the composite rigid body algorithm.
 
@@ -724,7 +724,7 @@ def crba(c, q, w, M):
 
 
 @entry
-@linked_kernel
+@kernel
 def _fk_batch(c, q, R, p):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
     for k in range(q.shape[0]):
@@ -732,7 +732,7 @@ def _fk_batch(c, q, R, p):
 
 
 @entry
-@linked_kernel
+@kernel
 def _jacobian_batch(c, q, J):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
     R = np.empty((3, 3))
@@ -742,7 +742,7 @@ def _jacobian_batch(c, q, J):
 
 
 @entry
-@linked_kernel
+@kernel
 def _bias_batch(c, q, qd, out):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
     for k in range(q.shape[0]):
@@ -750,7 +750,7 @@ def _bias_batch(c, q, qd, out):
 
 
 @entry
-@linked_kernel
+@kernel
 def _rnea_batch(c, q, qd, qdd, tau, tau_g):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
     for k in range(q.shape[0]):
@@ -758,7 +758,7 @@ def _rnea_batch(c, q, qd, qdd, tau, tau_g):
 
 
 @entry
-@linked_kernel
+@kernel
 def _crba_batch(c, q, M):
     w = np.zeros((chain_work_rows(q.shape[1]), CHAIN_WORK_COLS))
     for k in range(q.shape[0]):

@@ -30,7 +30,7 @@ from numba import types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import entry, linked_kernel, linked_routine, linked_uncounted
+from .._jit import entry, kernel, routine, uncounted
 from ..drives import SPEED_AT_REST, DriveArrays, rest_sign
 from ..errors import InputError
 from .base import (
@@ -155,7 +155,7 @@ class SerialKernel(NamedTuple):
 # --------------------------------------------------------------------------
 
 
-@linked_kernel
+@kernel
 def lu_factor(A, piv, m):
     """LU factorisation with partial pivoting of A[:m, :m] in place (Golub & Van Loan, Alg. 3.4.1).
 
@@ -182,7 +182,7 @@ def lu_factor(A, piv, m):
     return True
 
 
-@linked_kernel
+@kernel
 def lu_solve(LU, piv, b, m):
     """Solve A x = b in place (b becomes x) from :func:`lu_factor`'s output."""
     for k in range(m):
@@ -201,7 +201,7 @@ def lu_solve(LU, piv, b, m):
         b[i] = s / LU[i, i]
 
 
-@linked_kernel
+@kernel
 def lu_solve_transposed(LU, piv, b, m):
     """Solve A^T x = b in place from :func:`lu_factor`'s output (P A = L U)."""
     for i in range(m):
@@ -220,7 +220,7 @@ def lu_solve_transposed(LU, piv, b, m):
             b[k], b[p] = b[p], b[k]
 
 
-@linked_kernel
+@kernel
 def smallest_singular_value(LU, piv, u, m, iterations):
     """Estimate of sigma_min of A [A's units] by inverse iteration on A^T A (Golub & Van Loan, Sec. 8.2.2).
 
@@ -273,7 +273,7 @@ def smallest_singular_value(LU, piv, u, m, iterations):
 # --------------------------------------------------------------------------
 
 
-@linked_kernel
+@kernel
 def task_error(k, x, y, z, R, p, e):
     """Task-space error of the tool pose (R, p) from the target (x, y, z) with ``k.R_hold`` held.
 
@@ -309,7 +309,7 @@ def task_error(k, x, y, z, R, p, e):
     return np.sqrt(ep), np.sqrt(er)
 
 
-@linked_kernel
+@kernel
 def task_matrix(k, J, A):
     """A (m, m) = the controlled rows of the Jacobian J (6, n), free joints' columns."""
     for r in range(k.rows.shape[0]):
@@ -317,7 +317,7 @@ def task_matrix(k, J, A):
             A[r, c] = J[k.rows[r], k.free[c]]
 
 
-@linked_kernel
+@kernel
 def dls_step(A, e, N, piv, dq, m, damping):
     """Damped least squares step dq = (A^T A + damping I)^-1 A^T e (Wampler 1986; Nakamura & Hanafusa 1986).
 
@@ -338,7 +338,7 @@ def dls_step(A, e, N, piv, dq, m, damping):
     lu_solve(N, piv, dq, m)
 
 
-@linked_kernel
+@kernel
 def solve_task(k, x, y, z, q, s, max_iter, min_steps):
     """Inverse kinematics of one tool position with the orientation held, from the guess q (n,).
 
@@ -398,7 +398,7 @@ class IkScratch(NamedTuple):
     speed: np.ndarray  # (2,) ds/dt [m/s] of those samples; 0 where not recorded
 
 
-@linked_kernel
+@kernel
 def ik_scratch(k):
     n, m, size = k.q_home.shape[0], k.free.shape[0], TASK_SIZE
     u = np.zeros(size)
@@ -411,7 +411,7 @@ def ik_scratch(k):
     )  # fmt: skip
 
 
-@linked_kernel
+@kernel
 def within_joint_limits(k, q, qd):
     """Joint positions within [q_min, q_max] and speeds within qd_max (the URDF's or the card's)."""
     q_min, q_max, qd_max = k.q_min, k.q_max, k.qd_max  # see "Reference counts"
@@ -421,7 +421,7 @@ def within_joint_limits(k, q, qd):
     return ok
 
 
-@linked_kernel
+@kernel
 def record_arc_rates(s, pd, pdd, t):
     """Store q and its derivatives with respect to the arc length s of the path at sample t
     (slot t % 2 of ``s.arc``) for :func:`predict_from_arc`.
@@ -444,7 +444,7 @@ def record_arc_rates(s, pd, pdd, t):
         arc[slot, 2, j] = (qdd[j] - d1 * sdd) / sd2
 
 
-@linked_kernel
+@kernel
 def predict_from_arc(k, p, t, s):
     """Predict the free joints at sample t (t >= 2) of path p (3, n_t) into ``s.q`` from the two
     previous samples recorded by :func:`record_arc_rates`: the two-point quintic Hermite
@@ -482,7 +482,7 @@ def predict_from_arc(k, p, t, s):
     return ok
 
 
-@linked_kernel
+@kernel
 def solve_path_point(k, p, t, s, first):
     """IK of sample t of path p (3, n_t) into ``s.q``: from home if ``first``, else from
     :func:`predict_from_arc` (then at least one Newton step) or, where it has no prediction,
@@ -507,7 +507,7 @@ def solve_path_point(k, p, t, s, first):
     return ok and smallest_singular_value(A, piv, u, TASK_SIZE, 3 if first else 1) >= tol
 
 
-@linked_kernel
+@kernel
 def solve_rates(k, v, a, s):
     """Joint speeds and accelerations of the free joints from the task velocity v and
     acceleration a (3,) [m/s, m/s^2], orientation held: qd = A^-1 S v, qdd = A^-1 (S a - S Jdot qd)."""
@@ -530,7 +530,7 @@ def solve_rates(k, v, a, s):
         s.qdd[k.free[c]] = s.b[c]
 
 
-@linked_kernel
+@kernel
 def joint_torques_into(k, s, out, t):
     """RNEA at (s.q, s.qd, s.qdd) plus joint-side friction into out[:, :, t] (rows q, qd, qdd, tau, tau_g, tau_f)."""
     rnea(k.chain, s.q, s.qd, s.qdd, s.w, s.tau, s.tau_g)
@@ -540,7 +540,7 @@ def joint_torques_into(k, s, out, t):
         out[3, j, t], out[4, j, t], out[5, j, t] = s.tau[j] + tf, s.tau_g[j], tf
 
 
-@linked_routine
+@routine
 def serial_operational(k, p, pd, pdd, work, out, full):
     """Inverse kinematics and dynamics along one straight tool path, orientation held.
 
@@ -551,7 +551,7 @@ def serial_operational(k, p, pd, pdd, work, out, full):
     return _operational_path(k, p, pd, pdd, out, ik_scratch(k), np.zeros(3), np.zeros(3))
 
 
-@linked_uncounted
+@uncounted
 def _operational_path(k, p, pd, pdd, out, s, v, a):
     """The loop of :func:`serial_operational` over the samples, without reference counting."""
     for t in range(p.shape[1]):
@@ -567,7 +567,7 @@ def _operational_path(k, p, pd, pdd, out, s, v, a):
     return True
 
 
-@linked_routine
+@routine
 def serial_joint(k, q, qd, qdd, work, out, pos, full):
     """RNEA along one joint path q, qd, qdd (n, n_t); the tool path into ``pos`` (3, n_t) when ``full``.
 
@@ -576,7 +576,7 @@ def serial_joint(k, q, qd, qdd, work, out, pos, full):
     return _joint_path(k, q, qd, qdd, out, pos, full, ik_scratch(k))
 
 
-@linked_uncounted
+@uncounted
 def _joint_path(k, q, qd, qdd, out, pos, full, s):
     """The loops of :func:`serial_joint` over the samples, without reference counting."""
     for t in range(q.shape[1]):
@@ -588,14 +588,14 @@ def _joint_path(k, q, qd, qdd, out, pos, full, s):
     return _tool_path(k, q, qd, pos, s) if full else True
 
 
-@linked_routine
+@routine
 def serial_tool_path(k, q, qd, work, pos):
     """The tool path pos (3, n_t) [m] of the joint path q (n, n_t), the hook
     :func:`~taskenergy.robots.base.tool_path`; False where a sample leaves the joint limits."""
     return _tool_path(k, q, qd, pos, ik_scratch(k))
 
 
-@linked_uncounted
+@uncounted
 def _tool_path(k, q, qd, pos, s):
     """The loop of :func:`serial_tool_path` over the samples, without reference counting."""
     for t in range(q.shape[1]):
@@ -608,7 +608,7 @@ def _tool_path(k, q, qd, pos, s):
     return True
 
 
-@linked_kernel
+@kernel
 def planar_inertia(k, s, G, t):
     """G_xx, G_xy, G_yy [kg] of the operational-space inertia at s.q (the task matrix factored in s.A).
 
@@ -635,7 +635,7 @@ def planar_inertia(k, s, G, t):
     G[0, t], G[1, t], G[2, t] = gxx, gxy, gyy
 
 
-@linked_routine
+@routine
 def serial_task_inertia(k, p, q, have_q, work, G):
     """G along one path (3, n_t): from the joint path q (n, n_t) if ``have_q``, else by inverse kinematics."""
     s = ik_scratch(k)
@@ -685,7 +685,7 @@ def _serial_task_inertia(k, p, q, have_q, work, G):
     return None
 
 
-@linked_routine
+@routine
 def polish(k, x, y, z, s, steps):
     """Newton steps (undamped) after convergence: end points to machine precision, so that a
     joint that does not move between two end points (Delta q ~ 1e-16, not the 1e-10 of the
@@ -703,7 +703,7 @@ def polish(k, x, y, z, s, steps):
 
 
 @entry
-@linked_routine
+@routine
 def _ik_points(k, P, out):
     s = ik_scratch(k)
     path = np.zeros((3, 1))
