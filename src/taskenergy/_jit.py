@@ -20,7 +20,6 @@ child process and every process runs them as loaded from the disk cache, so
 the same inputs give the same bits in every process (:class:`Entry`).
 """
 
-import functools
 import hashlib
 import importlib
 import os
@@ -33,7 +32,6 @@ from pathlib import Path
 import llvmlite.binding as llvm
 import numba
 from numba import njit
-from numba.core.typing.typeof import Purpose
 
 
 def _cache_dir() -> Path:
@@ -97,41 +95,37 @@ uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH
 _BUILD_LOCK = threading.Lock()
 
 
-class Entry:
-    """A compiled kernel that Python calls (a batch over placements), built in a child process.
+def entry(dispatcher):
+    """Mark a compiled kernel (any policy above) as one that Python calls: built by a child.
 
-    The first call with new argument types in a process whose disk cache lacks them runs a
-    child Python that compiles them into the cache; this process then loads them from there,
-    like every later one.  So no process ever runs code it compiled itself: the code that a
-    process has just compiled is linked with the freshly compiled code of the functions it
-    calls, which the optimiser may fuse and re-associate otherwise than the cached code, and
-    a process that had compiled anything (even another robot's kernel) gave energies up to
-    1 ulp apart from one that loaded everything (2026-12-16: 348 of 1524 of a SCARA map,
-    3992 of 16200 of a Par4 map; docs/model-notes.md).  A child that fails (no cache folder
-    can be written, no process can be started) leaves the compile to this process.
+    When numba is about to compile the kernel for argument types it has not loaded, and the
+    disk cache lacks them, a child Python (:class:`_Builder`) compiles them into the cache
+    first, and this process loads them from there, like every later one.  So no process runs
+    code it compiled itself: the code a process has just compiled is linked with the freshly
+    compiled code of the functions it calls, which the optimiser may fuse and re-associate
+    otherwise than in the cached code, and a process that had compiled anything (even another
+    robot's kernel) gave energies up to 1 ulp apart from one that loaded everything
+    (2026-12-16: 348 of 1524 of a SCARA map, 3992 of 16200 of a Par4 map; docs/model-notes.md).
+    If the child cannot do it, this process compiles as before.
+
+    The hook is numba's ``_compile_for_args``, which its dispatcher calls only for argument
+    types it has no code for: calls with known types cost nothing more.  Under
+    ``NUMBA_DISABLE_JIT`` (a plain Python function) nothing is changed.
     """
+    if not hasattr(dispatcher, "_compile_for_args"):
+        return dispatcher
+    compile_for_args = dispatcher._compile_for_args
+    name = f"{dispatcher.py_func.__module__}:{dispatcher.py_func.__qualname__}"
 
-    def __init__(self, dispatcher) -> None:
-        self.dispatcher = dispatcher
-        functools.update_wrapper(self, dispatcher.py_func)
-        self._built: set[tuple] = set()
+    def build_then_compile(*args, **kws):
+        with _BUILD_LOCK:  # the threads of one batch wait for one build
+            signature = tuple(dispatcher.typeof_pyval(a) for a in args)
+            if not _marker(name, signature).exists():
+                _BUILDER.build(name, signature)
+        return compile_for_args(*args, **kws)
 
-    def __call__(self, *args):
-        signature = tuple(numba.typeof(a, Purpose.argument) for a in args)
-        if signature not in self._built:
-            with _BUILD_LOCK:  # the threads of one batch wait for one build
-                if signature not in self._built:
-                    _build(self, signature)
-                    self._built.add(signature)
-        return self.dispatcher(*args)
-
-
-def entry(dispatcher) -> Entry:
-    """Mark a compiled kernel (any policy above) as one that Python calls: see :class:`Entry`.
-
-    Under ``NUMBA_DISABLE_JIT`` (a plain Python function) it stays as it is.
-    """
-    return Entry(dispatcher) if hasattr(dispatcher, "py_func") else dispatcher
+    dispatcher._compile_for_args = build_then_compile
+    return dispatcher
 
 
 def _marker(name: str, signature: tuple) -> Path:
@@ -141,27 +135,59 @@ def _marker(name: str, signature: tuple) -> Path:
     return cache_folder() / "built" / hashlib.sha256(key.encode()).hexdigest()[:32]
 
 
-def _build(kernel_entry: Entry, signature: tuple) -> None:
-    py = kernel_entry.dispatcher.py_func
-    name = f"{py.__module__}:{py.__qualname__}"
-    if _marker(name, signature).exists():
-        return
-    package_root = str(Path(__file__).resolve().parents[1])
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_folder()),
-           "PYTHONPATH": os.pathsep.join(filter(None, (package_root, os.environ.get("PYTHONPATH"))))}  # fmt: skip
-    try:
-        subprocess.run([sys.executable, "-c", "from taskenergy._jit import build_here; build_here()"],
-                       input=pickle.dumps((name, signature)), env=env, check=True, capture_output=True)  # fmt: skip
-    except (OSError, subprocess.CalledProcessError):
-        pass  # the call below compiles in this process
+class _Builder:
+    """The one child Python of this process that compiles entries into the disk cache on request.
+
+    It is started at the first build and kept: a second kernel then costs no new interpreter,
+    imports and compiler set-up (1-1.5 s each, 2026-12-16).  It ends when this process does
+    (its stdin closes).
+    """
+
+    def __init__(self) -> None:
+        self._child: subprocess.Popen | None = None
+
+    def build(self, name: str, signature: tuple) -> None:
+        """Have the child compile ``name`` for ``signature`` into the cache and wait for it; if it
+        fails (its answer False, or no child), the caller compiles in this process."""
+        if self._child is None or self._child.poll() is not None:
+            package_root = str(Path(__file__).resolve().parents[1])
+            path = os.pathsep.join(filter(None, (package_root, os.environ.get("PYTHONPATH"))))
+            try:
+                self._child = subprocess.Popen(
+                    [sys.executable, "-c", "from taskenergy._jit import serve; serve()"],
+                    stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                    env={**os.environ, "NUMBA_CACHE_DIR": str(cache_folder()), "PYTHONPATH": path},
+                )  # fmt: skip
+            except OSError:
+                return
+        try:
+            pickle.dump((name, signature), self._child.stdin)
+            self._child.stdin.flush()
+            pickle.load(self._child.stdout)
+        except (OSError, EOFError, pickle.UnpicklingError):
+            self._child.kill()
 
 
-def build_here() -> None:
-    """The child: compile the kernel named on stdin into the disk cache, then leave the marker."""
-    name, signature = pickle.loads(sys.stdin.buffer.read())
-    module, qualname = name.split(":")
-    kernel_entry = getattr(importlib.import_module(module), qualname)
-    kernel_entry.dispatcher.compile(signature)
-    marker = _marker(name, signature)
-    marker.parent.mkdir(parents=True, exist_ok=True)
-    marker.touch()
+_BUILDER = _Builder()
+
+
+def serve() -> None:
+    """The child: compile each (kernel name, signature) read from stdin into the disk cache, leave
+    its marker and answer whether it did, until stdin closes."""
+    answers, sys.stdout = sys.stdout.buffer, sys.stderr  # stray prints must not reach the answers
+    while True:
+        try:
+            name, signature = pickle.load(sys.stdin.buffer)
+        except EOFError:
+            return
+        module, qualname = name.split(":")
+        try:
+            getattr(importlib.import_module(module), qualname).compile(signature)
+            marker = _marker(name, signature)
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            marker.touch()
+            done = True
+        except Exception:  # noqa: BLE001 - any failure: the caller compiles it itself and shows why
+            done = False
+        pickle.dump(done, answers)
+        answers.flush()
