@@ -4,7 +4,9 @@ Run: python benchmarks/bench_speed.py [--repeat 5] [--no-compile]
 Each map is timed warm (compiled code cached on disk and loaded), the median
 of ``--repeat`` runs, on one thread and on all threads (NUMBA_NUM_THREADS),
 the runs of the two taking turns (this machine's speed drifts), with the ratio
-between them; then the maps with samples chosen by
+between them, and beside it the machine's own ceiling for that ratio: as many
+processes as threads, each running the one-thread map at the same time, against
+one process alone (no GIL, nothing shared); then the maps with samples chosen by
 ``rtol=1e-3`` against the paper's fixed counts (timed on the same grids), with
 their largest error on a 40 x 40 grid against a 10,000-sample reference.  The compile time is measured in a fresh
 process with an empty numba cache.
@@ -47,6 +49,45 @@ def on_threads(threads: int, fn):
     return run
 
 
+def copies_ceiling(name: str, copies: int, repeat: int) -> float:
+    """copies x (one-thread time of map ``name`` alone) / (its time with ``copies`` processes
+    running it at once), each the median of ``repeat`` maps per process (the slowest process);
+    the median of 5 such ratios, each from two runs one after the other (the machine drifts)."""
+
+    def run(k: int) -> float:
+        cmd = [sys.executable, __file__, "--copy", name, "--repeat", str(repeat)]
+        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(k)]
+        return max(float(p.communicate()[0]) for p in procs)
+
+    import statistics
+
+    return statistics.median(copies * run(1) / run(copies) for _ in range(5))
+
+
+def copy_main(name: str, repeat: int) -> None:
+    """One process of :func:`copies_ceiling`: print the median one-thread time of map ``name``."""
+    import statistics
+    import time
+
+    from taskenergy import get_robot, parallel
+    from taskenergy.motion import MotionLaw
+    from taskenergy.sweep import energy_map
+    from taskenergy.tasks import SegmentTask
+
+    robot_name, kw, grid, n = MAPS[name]
+    kw = dict(kw)
+    task = SegmentTask(law=MotionLaw(**kw.pop("law", {})), n_samples=n, **kw)
+    robot = get_robot(robot_name)
+    parallel.set_threads(1)
+    energy_map(robot, task, **grid)
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        energy_map(robot, task, **grid)
+        times.append(time.perf_counter() - t0)
+    print(statistics.median(times))
+
+
 def compile_seconds() -> float:
     """Seconds of the first small map in a fresh process with an empty JIT cache."""
     code = (
@@ -66,7 +107,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--no-compile", action="store_true", help="skip the fresh-cache compile timing")
+    ap.add_argument("--copy", help=argparse.SUPPRESS)  # one process of the ceiling measurement
     args = ap.parse_args()
+    if args.copy:
+        copy_main(args.copy, args.repeat)
+        return
 
     from taskenergy import get_robot, parallel
     from taskenergy.motion import MotionLaw
@@ -91,7 +136,8 @@ def main() -> None:
             (t1, lo1, hi1), (tn, lon, hin) = times[1], times[parallel.default_threads()]
             print(f"{name}{kind} {shape}x{n}: 1 thread {t1:.4f} s (min {lo1:.4f}, max {hi1:.4f}); "
                   f"{parallel.default_threads()} threads {tn:.4f} s (min {lon:.4f}, max {hin:.4f}); "
-                  f"speedup {t1 / tn:.2f}" + (f"; energy / TEI time {energy_time / t1:.2f}" if kind else ""))
+                  f"speedup {t1 / tn:.2f}" + (f"; energy / TEI time {energy_time / t1:.2f}" if kind else "")
+                  + ("" if kind else f"; machine ceiling {copies_ceiling(name, parallel.default_threads(), 10):.2f}"))
             energy_time = t1
     print("rtol = 1e-3 against the paper's samples: largest error on a 40 x 40 grid against 10,000 "
           "samples; time on the 100 x 100 grid, one thread and all threads:")

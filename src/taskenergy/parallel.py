@@ -18,6 +18,8 @@ from .errors import InputError
 
 #: Fewest placements worth a thread of their own (below, one call does it all).
 MIN_BLOCK = 8
+#: Blocks per thread of a batch: see :func:`for_blocks`.
+BLOCKS_PER_THREAD = 8
 
 
 def default_threads() -> int:
@@ -45,12 +47,19 @@ def set_threads(n: int | None) -> None:
 
 
 def for_blocks(n: int, run: Callable[[slice], None]) -> None:
-    """Call ``run(rows)`` for contiguous row blocks covering range(n), in parallel."""
+    """Call ``run(rows)`` for contiguous row blocks covering range(n), in parallel.
+
+    With k threads the rows are cut into up to BLOCKS_PER_THREAD x k blocks, which the threads
+    take in turn as they finish: the cost of a placement varies (an unreachable one costs
+    almost nothing), and with one block per thread the thread with the reachable half of a
+    map worked while the other waited.
+    """
     k = min(threads(), max(1, n // MIN_BLOCK))
     if k == 1:
         run(slice(0, n))
         return
-    bounds = [n * i // k for i in range(k + 1)]
+    m = min(BLOCKS_PER_THREAD * k, max(1, n // MIN_BLOCK))
+    bounds = [n * i // m for i in range(m + 1)]
     pool = _pools.get(k) or _pools.setdefault(k, ThreadPoolExecutor(k, thread_name_prefix="taskenergy"))
     for future in [pool.submit(run, slice(a, b)) for a, b in zip(bounds, bounds[1:])]:
         future.result()
