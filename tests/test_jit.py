@@ -46,3 +46,7 @@ def test_a_process_runs_only_code_loaded_from_the_cache(tmp_path):
     first, later = np.load(tmp_path / "first.npy"), np.load(tmp_path / "later.npy")
     assert np.isfinite(first).sum() > 1000
     assert np.array_equal(first, later, equal_nan=True)
+    # the routines compiled ahead (pipeline._prebuild_routines) had the types the kernels call
+    # them with: one compiled version each in the cache, not a second from the kernels' compile
+    for routine in ("_trajectory_energy", "_store_history", "_mark_infeasible"):
+        assert len(list((tmp_path / "cache").rglob(f"pipeline.{routine}-*.nbc"))) == 1, routine

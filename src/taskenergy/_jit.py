@@ -24,6 +24,7 @@ import hashlib
 import importlib
 import os
 import pickle
+import queue
 import subprocess
 import sys
 import threading
@@ -109,13 +110,10 @@ def entry(dispatcher):
     If the child cannot do it, this process compiles as before.
 
     The hook is numba's ``_compile_for_args``, which its dispatcher calls only for argument
-    types it has no code for: calls with known types cost nothing more.  Under
-    ``NUMBA_DISABLE_JIT`` (a plain Python function) nothing is changed.
+    types it has no code for: calls with known types cost nothing more.
     """
-    if not hasattr(dispatcher, "_compile_for_args"):
-        return dispatcher
     compile_for_args = dispatcher._compile_for_args
-    name = f"{dispatcher.py_func.__module__}:{dispatcher.py_func.__qualname__}"
+    name = _name(dispatcher)
 
     def build_then_compile(*args, **kws):
         with _BUILD_LOCK:  # the threads of one batch wait for one build
@@ -126,6 +124,29 @@ def entry(dispatcher):
 
     dispatcher._compile_for_args = build_then_compile
     return dispatcher
+
+
+def prebuild(dispatcher, signature: tuple) -> None:
+    """Have a second child compile ``dispatcher`` (a function an entry's kernel calls) for
+    ``signature`` into the cache, in the background, unless the cache holds it.
+
+    The first child, compiling the entry, then loads it from the cache when its compile reaches
+    the call, if the second child is done by then (else it compiles it too).  On two cores the
+    two compiles overlap.  Code compiled so and code compiled all in one child gave the same
+    bits (a SCARA map, 2026-12-16).
+    """
+    name = _name(dispatcher)
+    if (name, signature) in _ahead_seen:
+        return
+    _ahead_seen.add((name, signature))
+    if not _marker(name, signature).exists():
+        _AHEAD_QUEUE.put((name, signature))
+        if not _AHEAD_THREAD.is_alive():
+            _AHEAD_THREAD.start()
+
+
+def _name(dispatcher) -> str:
+    return f"{dispatcher.py_func.__module__}:{dispatcher.py_func.__qualname__}"
 
 
 def _marker(name: str, signature: tuple) -> Path:
@@ -169,6 +190,19 @@ class _Builder:
 
 
 _BUILDER = _Builder()
+_AHEAD = _Builder()
+_AHEAD_QUEUE: queue.SimpleQueue = queue.SimpleQueue()
+_ahead_seen: set[tuple] = set()
+
+
+def _work_ahead() -> None:
+    while True:
+        _AHEAD.build(*_AHEAD_QUEUE.get())
+
+
+#: A daemon: a process that has its answers does not wait for work ahead (the child finishes
+#: the compile it is in, then sees its stdin close).
+_AHEAD_THREAD = threading.Thread(target=_work_ahead, name="taskenergy-prebuild", daemon=True)
 
 
 def serve() -> None:

@@ -21,8 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import typeof, types
 
-from ._jit import entry, kernel, routine
+from ._jit import entry, kernel, prebuild, routine
 from .drives import SPEED_AT_REST
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
 from .motion import MotionLaw
@@ -291,6 +292,17 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
             _store_history(b, dr, hist, a)
 
 
+def _prebuild_routines(w, w2, dr, res, hist, pos) -> None:
+    """Start compiling the per-trajectory routines that both fused kernels call, with the types
+    the kernels give them, while the kernel itself compiles (:func:`~taskenergy._jit.prebuild`;
+    a first run only).  b (6, n_joints, n) and scratch (3, n) are the kernels' own C arrays."""
+    b, scratch, a = types.float64[:, :, ::1], types.float64[:, ::1], types.intp
+    w, w2, dr, res, hist, pos = (typeof(v) for v in (w, w2, dr, res, hist, pos))
+    prebuild(_trajectory_energy, (b, w, w2, dr, res, scratch, a))
+    prebuild(_store_history, (b, dr, hist, a))
+    prebuild(_mark_infeasible, (res, hist, pos, a))
+
+
 @dataclass
 class PipelineResult:
     """Energies of n placed tasks and, if asked for, their time histories.
@@ -350,11 +362,10 @@ def run_segment(
     dv = robot.drive()
     dr = dv.kernel_tuple()
     k = robot.kernel_params()
-    if task.space == "joint":
-        qA, qB = joint_endpoints(robot, A, B)
-        compiled, ends = _joint_kernel, (qA, qB)
-    else:
-        compiled, ends = _operational_kernel, (A, B)
+    compiled = _joint_kernel if task.space == "joint" else _operational_kernel
+    if not compiled.signatures:  # this process has not loaded the kernel yet: it may be a first run
+        _prebuild_routines(w, w2, dr, tuple(r[:0] for r in res), hist, pos)
+    ends = joint_endpoints(robot, A, B) if task.space == "joint" else (A, B)
 
     def block(rows: slice) -> None:
         compiled(k, ends[0][rows], ends[1][rows], s, sd, sdd, w, w2, dr, tuple(r[rows] for r in res), ok[rows],
