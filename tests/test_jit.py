@@ -1,5 +1,5 @@
 """The kernels Python calls are compiled in a child process and loaded from the disk cache
-(:class:`taskenergy._jit.Entry`): no process runs code it compiled itself."""
+(:func:`taskenergy._jit.entry`): no process runs code it compiled itself."""
 
 from __future__ import annotations
 

@@ -17,7 +17,7 @@ unreachable samples with NaN and must keep seeing them.
 
 The kernels that Python calls are marked :func:`entry`: they are compiled in a
 child process and every process runs them as loaded from the disk cache, so
-the same inputs give the same bits in every process (:class:`Entry`).
+the same inputs give the same bits in every process.
 """
 
 import hashlib
