@@ -185,7 +185,7 @@ class _Builder:
             pickle.dump((name, signature), self._child.stdin)
             self._child.stdin.flush()
             pickle.load(self._child.stdout)
-        except (OSError, EOFError, pickle.UnpicklingError):
+        except Exception:  # noqa: BLE001 - a type that does not pickle, a dead child: compile here
             self._child.kill()
 
 
