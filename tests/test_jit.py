@@ -15,6 +15,9 @@ from numba.core import event
 from taskenergy import get_robot
 from taskenergy.cases import cases_for
 from taskenergy.sweep import energy_map, simulate
+if sys.argv[2] == "later":  # load the routines into this process itself, as compiling code that calls them would
+    from taskenergy import pipeline
+    pipeline.prebuild = lambda routine, signature: routine.compile(signature)
 out = []
 with event.install_recorder("numba:compile") as rec:
     for robot, case, space in (("par4", "1", "operational"), ("scara", "poly3-joint", "joint"),
@@ -33,14 +36,17 @@ print(" ".join(compiled))
 
 def test_a_process_runs_only_code_loaded_from_the_cache(tmp_path):
     """From an empty cache, the process that asks for Par4, SCARA and UR5 maps (energy and TEI,
-    in both spaces) and a trajectory compiles nothing itself, and a later process gets the same bits.
+    in both spaces) and a trajectory compiles nothing itself, and a later process gets the same
+    bits, although it has loaded the per-trajectory routines from the cache first.
 
     Code a process had just compiled gave energies up to 1 ulp apart from the cached code (348 of
     1524 of a SCARA map, 2026-12-16): the test fails if a kernel Python calls is not an entry.
+    A kernel whose calls bound to the routines the process had loaded alone gave 105 of 526
+    SCARA energies 1 ulp apart: it fails if an entry's callees are not private to it.
     """
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
     for name in ("first", "later"):
-        run = subprocess.run([sys.executable, "-c", _SCRIPT, str(tmp_path / f"{name}.npy")], env=env,
+        run = subprocess.run([sys.executable, "-c", _SCRIPT, str(tmp_path / f"{name}.npy"), name], env=env,
                              check=True, capture_output=True, text=True)  # fmt: skip
         assert run.stdout.strip() == "", f"compiled in the {name} process itself: {run.stdout}"
     first, later = np.load(tmp_path / "first.npy"), np.load(tmp_path / "later.npy")

@@ -33,6 +33,10 @@ from pathlib import Path
 import llvmlite.binding as llvm
 import numba
 from numba import njit
+from numba.core.codegen import JITCodeLibrary
+from numba.core.compiler import CompilerBase, DefaultPassBuilder
+from numba.core.compiler_machinery import LoweringPass, register_pass
+from numba.core.typed_passes import AnnotateTypes
 
 
 def _cache_dir() -> Path:
@@ -96,6 +100,54 @@ uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH
 _BUILD_LOCK = threading.Lock()
 
 
+class _PrivateCalleesLibrary(JITCodeLibrary):
+    """The machine code of an entry, with the functions it calls made private to it.
+
+    Numba links the code of every function a kernel calls (a robot's hook, the routines,
+    ``sincos``) into the kernel's module as ``linkonce_odr``: a weak symbol of the object file,
+    named after the function and its types.  The process's linker binds a weak symbol to the
+    first definition of that name it has loaded.  So a kernel loaded from the cache ran the copy
+    of ``_trajectory_energy`` that another kernel, or a function compiled in the process itself,
+    had brought in first, which the optimiser had shaped otherwise: 105 of 526 energies of a
+    SCARA joint map 1 ulp apart after the process had merely loaded the routine alone
+    (2026-12-16; tests/test_jit.py).  Made internal once the module is optimised (the code is the
+    same), every call binds within the kernel's own object file.
+    """
+
+    def _finalize_final_module(self):
+        for function in self._final_module.functions:
+            if not function.is_declaration and function.linkage == llvm.Linkage.linkonce_odr:
+                function.linkage = llvm.Linkage.internal
+        super()._finalize_final_module()
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
+class _PrivateCallees(LoweringPass):
+    """Lower the entry into a :class:`_PrivateCalleesLibrary` (numba's lowering uses the
+    library it finds in the compile state)."""
+
+    _name = "taskenergy_private_callees"
+
+    def __init__(self):
+        LoweringPass.__init__(self)
+
+    def run_pass(self, state):
+        assert state.library is None, "an entry's library is made here, before lowering"
+        state.library = _PrivateCalleesLibrary(state.targetctx.codegen(), state.func_id.func_qualname)
+        state.library.enable_object_caching()
+        return False  # the IR is untouched
+
+
+class _EntryCompiler(CompilerBase):
+    """numba's nopython pipeline, with the entry's own library made before lowering."""
+
+    def define_pipelines(self):
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_PrivateCallees, AnnotateTypes)
+        pm.finalize()
+        return [pm]
+
+
 def entry(dispatcher):
     """Mark a compiled kernel (any policy above) as one that Python calls: built by a child.
 
@@ -112,6 +164,7 @@ def entry(dispatcher):
     The hook is numba's ``_compile_for_args``, which its dispatcher calls only for argument
     types it has no code for: calls with known types cost nothing more.
     """
+    dispatcher._compiler.pipeline_class = _EntryCompiler
     compile_for_args = dispatcher._compile_for_args
     name = _name(dispatcher)
 
