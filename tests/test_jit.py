@@ -1,5 +1,6 @@
-"""The kernels Python calls are compiled in a child process and loaded from the disk cache
-(:func:`taskenergy._jit.entry`): no process runs code it compiled itself."""
+"""The kernels Python calls keep the code of the functions they call private
+(:func:`taskenergy._jit.entry`): a process that compiled them and one that loaded them from the
+disk cache, after loading other code, get the same bits."""
 
 from __future__ import annotations
 
@@ -34,21 +35,24 @@ print(" ".join(compiled))
 """
 
 
-def test_a_process_runs_only_code_loaded_from_the_cache(tmp_path):
-    """From an empty cache, the process that asks for Par4, SCARA and UR5 maps (energy and TEI,
-    in both spaces) and a trajectory compiles nothing itself, and a later process gets the same
-    bits, although it has loaded the per-trajectory routines from the cache first.
+def test_a_compiling_and_a_loading_process_get_the_same_bits(tmp_path):
+    """From an empty cache, a process compiles Par4, SCARA and UR5 maps (energy and TEI, in both
+    spaces) and a trajectory; a later process, which has loaded the per-trajectory routines from
+    the cache itself first (as compiling code of its own that calls them would), compiles nothing
+    and gets the same bits.
 
-    Code a process had just compiled gave energies up to 1 ulp apart from the cached code (348 of
-    1524 of a SCARA map, 2026-12-16): the test fails if a kernel Python calls is not an entry.
-    A kernel whose calls bound to the routines the process had loaded alone gave 105 of 526
-    SCARA energies 1 ulp apart: it fails if an entry's callees are not private to it.
+    Without private callees the later process's kernels bound their calls to the routines it had
+    loaded alone, which the optimiser had shaped otherwise: 105 of 526 SCARA energies 1 ulp apart
+    (2026-12-16).  The test fails with ``_jit.entry`` not setting its pipeline.
     """
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    compiled = {}
     for name in ("first", "later"):
         run = subprocess.run([sys.executable, "-c", _SCRIPT, str(tmp_path / f"{name}.npy"), name], env=env,
                              check=True, capture_output=True, text=True)  # fmt: skip
-        assert run.stdout.strip() == "", f"compiled in the {name} process itself: {run.stdout}"
+        compiled[name] = run.stdout.split()
+    assert {"_operational_kernel", "_joint_kernel", "_tei_joint"} <= set(compiled["first"])
+    assert compiled["later"] == [], "the cache did not serve the later process"
     first, later = np.load(tmp_path / "first.npy"), np.load(tmp_path / "later.npy")
     assert np.isfinite(first).sum() > 1000
     assert np.array_equal(first, later, equal_nan=True)

@@ -15,9 +15,11 @@ module compiles afresh instead of running stale code.  An explicit
 and signed-zero freedom, but not ``nnan``/``ninf``: the kernels mark
 unreachable samples with NaN and must keep seeing them.
 
-The kernels that Python calls are marked :func:`entry`: they are compiled in a
-child process and every process runs them as loaded from the disk cache, so
-the same inputs give the same bits in every process.
+The kernels that Python calls are marked :func:`entry`: the code of the
+functions they call is private to each, so the same inputs give the same bits in
+every process, whatever it compiled or loaded before.  On a first run a child
+process compiles the per-trajectory routines ahead, on another core
+(:func:`prebuild`).
 """
 
 import hashlib
@@ -94,11 +96,8 @@ uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH
 
 
 # --------------------------------------------------------------------------
-# Kernels called from Python: compiled in a child process
+# Kernels called from Python: their callees private to them
 # --------------------------------------------------------------------------
-
-_BUILD_LOCK = threading.Lock()
-
 
 class _PrivateCalleesLibrary(JITCodeLibrary):
     """The machine code of an entry, with the functions it calls made private to it.
@@ -149,44 +148,26 @@ class _EntryCompiler(CompilerBase):
 
 
 def entry(dispatcher):
-    """Mark a compiled kernel (any policy above) as one that Python calls: built by a child.
+    """Mark a compiled kernel (any policy above) as one that Python calls: the code of the
+    functions it calls is private to its machine code (:class:`_PrivateCalleesLibrary`).
 
-    When numba is about to compile the kernel for argument types it has not loaded, and the
-    disk cache lacks them, a child Python (:class:`_Builder`) compiles them into the cache
-    first, and this process loads them from there, like every later one.  So no process runs
-    code it compiled itself: the code a process has just compiled is linked with the freshly
-    compiled code of the functions it calls, which the optimiser may fuse and re-associate
-    otherwise than in the cached code, and a process that had compiled anything (even another
-    robot's kernel) gave energies up to 1 ulp apart from one that loaded everything
-    (2026-12-16: 348 of 1524 of a SCARA map, 3992 of 16200 of a Par4 map; docs/model-notes.md).
-    If the child cannot do it, this process compiles as before.
-
-    The hook is numba's ``_compile_for_args``, which its dispatcher calls only for argument
-    types it has no code for: calls with known types cost nothing more.
+    So the kernel runs the same code whatever the process has loaded or compiled before it: the
+    same inputs give the same bits in every process, whether it compiled the kernel or loaded it
+    from the disk cache (tests/test_jit.py).
     """
     dispatcher._compiler.pipeline_class = _EntryCompiler
-    compile_for_args = dispatcher._compile_for_args
-    name = _name(dispatcher)
-
-    def build_then_compile(*args, **kws):
-        with _BUILD_LOCK:  # the threads of one batch wait for one build
-            signature = tuple(dispatcher.typeof_pyval(a) for a in args)
-            if not _marker(name, signature).exists():
-                _BUILDER.build(name, signature)
-        return compile_for_args(*args, **kws)
-
-    dispatcher._compile_for_args = build_then_compile
     return dispatcher
 
 
 def prebuild(dispatcher, signature: tuple) -> None:
-    """Have a second child compile ``dispatcher`` (a function an entry's kernel calls) for
+    """Have a child process compile ``dispatcher`` (a function an entry's kernel calls) for
     ``signature`` into the cache, in the background, unless the cache holds it.
 
-    The first child, compiling the entry, then loads it from the cache when its compile reaches
-    the call, if the second child is done by then (else it compiles it too).  On two cores the
-    two compiles overlap.  Code compiled so and code compiled all in one child gave the same
-    bits (a SCARA map, 2026-12-16).
+    This process, compiling the entry, then loads it from the cache when its compile reaches
+    the call, if the child is done by then (else it compiles it too).  On two cores the two
+    compiles overlap.  A kernel linked with the routine so loaded and one linked with the
+    routine compiled with it have the same code (the SCARA kernels' ``_trajectory_energy``,
+    instruction by instruction, 2026-12-16).
     """
     name = _name(dispatcher)
     if (name, signature) in _ahead_seen:
@@ -210,9 +191,9 @@ def _marker(name: str, signature: tuple) -> Path:
 
 
 class _Builder:
-    """The one child Python of this process that compiles entries into the disk cache on request.
+    """The one child Python of this process that compiles functions into the disk cache on request.
 
-    It is started at the first build and kept: a second kernel then costs no new interpreter,
+    It is started at the first build and kept: a second function then costs no new interpreter,
     imports and compiler set-up (1-1.5 s each, 2026-12-16).  It ends when this process does
     (its stdin closes).
     """
@@ -222,7 +203,7 @@ class _Builder:
 
     def build(self, name: str, signature: tuple) -> None:
         """Have the child compile ``name`` for ``signature`` into the cache and wait for it; if it
-        fails (its answer False, or no child), the caller compiles in this process."""
+        fails (its answer False, or no child), whoever needs the function compiles it."""
         if self._child is None or self._child.poll() is not None:
             package_root = str(Path(__file__).resolve().parents[1])
             path = os.pathsep.join(filter(None, (package_root, os.environ.get("PYTHONPATH"))))
@@ -238,11 +219,10 @@ class _Builder:
             pickle.dump((name, signature), self._child.stdin)
             self._child.stdin.flush()
             pickle.load(self._child.stdout)
-        except Exception:  # noqa: BLE001 - a type that does not pickle, a dead child: compile here
+        except Exception:  # noqa: BLE001 - a type that does not pickle, a dead child: compiled where needed
             self._child.kill()
 
 
-_BUILDER = _Builder()
 _AHEAD = _Builder()
 _AHEAD_QUEUE: queue.SimpleQueue = queue.SimpleQueue()
 _ahead_seen: set[tuple] = set()
@@ -274,7 +254,7 @@ def serve() -> None:
             marker.parent.mkdir(parents=True, exist_ok=True)
             marker.touch()
             done = True
-        except Exception:  # noqa: BLE001 - any failure: the caller compiles it itself and shows why
+        except Exception:  # noqa: BLE001 - any failure: compiled where needed, which shows why
             done = False
         pickle.dump(done, answers)
         answers.flush()

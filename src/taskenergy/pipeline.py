@@ -14,7 +14,7 @@ The per-trajectory steps (energy integration, histories, masking) are
 ``routine``s, compiled once and called, not inlined into each fused kernel:
 they run once per placement, so inlining them bought no speed (measured) and
 cost a quarter of the first compile.  The robots' hooks are called so too.
-On a first run a second child compiles the routines while the kernel
+On a first run a child process compiles the routines while the kernel
 compiles (:func:`_prebuild_routines`, :func:`taskenergy._jit.prebuild`).
 """
 
