@@ -84,6 +84,12 @@ def test_energy_map_breakdown_sums_to_energy(variant, task, mode):
     total = sum(ds[k] for k in ds.data_vars if k.startswith("breakdown_"))
     np.testing.assert_allclose(total, ds.energy, rtol=1e-10)
     assert len([k for k in ds.data_vars if k.startswith("breakdown_")]) >= 7
+    # the terms are integrated in a loop of their own: the map without them has the same bits
+    plain = energy_map(variant(regeneration=mode), task, d=np.array([0.1, 0.4]), phi=0.3,
+                       theta=np.array([0.0, 1.5]), z=-0.85)  # fmt: skip
+    assert not any(k.startswith("breakdown_") for k in plain.data_vars)
+    for k in ("energy", "E_c", "E_r", "E_e"):
+        np.testing.assert_array_equal(plain[k], ds[k])
 
 
 def test_power_history_follows_drive_equations(par4, task):

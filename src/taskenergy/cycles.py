@@ -157,18 +157,19 @@ class CycleEnergy:
     dwells: list[EnergyArrays | None]
 
 
-def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z) -> CycleEnergy:
+def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z, breakdown: bool = True) -> CycleEnergy:
     """Energy of ``cycle`` placed at each (d, phi, theta, z) (arrays (n,)).
 
     Each move is a rest-to-rest run of the compiled pipeline; a dwell is a
     run at rest (A = B) lasting the dwell time, whose energy is the holding
-    power (e.g. a vertical axis against gravity) times the dwell.
+    power (e.g. a vertical axis against gravity) times the dwell.  Without
+    ``breakdown`` the energy terms are not integrated.
     """
     P = cycle.place(d, phi, theta, z)
     moves, dwells, parts = [], [], []
     for k, wp in enumerate(cycle.waypoints):
         if wp.dwell > 0:
-            e = hold_energy(robot, P[:, k], wp.dwell, cycle.moves[min(k, len(cycle.moves) - 1)].space)
+            e = hold_energy(robot, P[:, k], wp.dwell, cycle.moves[min(k, len(cycle.moves) - 1)].space, breakdown)
             dwells.append(e)
             parts.append(e)
         else:
@@ -176,17 +177,18 @@ def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z) -> Cycle
         if k < len(cycle.waypoints) - 1:
             seg = cycle.moves[k]
             task = SegmentTask(L=1.0, law=seg.law, n_samples=cycle.n_samples, space=seg.space)
-            e = run_segment(robot, task, P[:, k], P[:, k + 1]).energy
+            e = run_segment(robot, task, P[:, k], P[:, k + 1], breakdown=breakdown).energy
             moves.append(e)
             parts.append(e)
     return CycleEnergy(EnergyArrays.in_sequence(parts), moves, dwells)
 
 
 def task_energy(
-    robot: RobotModel, task: SegmentTask | CycleTask, d, phi, theta, z, coarse: bool = False
+    robot: RobotModel, task: SegmentTask | CycleTask, d, phi, theta, z, coarse: bool = False,
+    breakdown: bool = True,
 ) -> EnergyArrays:
     """Energies of a segment task or a whole cycle placed at each (d, phi, theta, z); ``coarse``
-    as for :func:`~taskenergy.pipeline.run_segment` (segments only)."""
+    (segments only) and ``breakdown`` as for :func:`~taskenergy.pipeline.run_segment`."""
     if isinstance(task, CycleTask):
-        return cycle_energy(robot, task, d, phi, theta, z).total
-    return run_pipeline(robot, task, d, phi, theta, z, coarse=coarse).energy
+        return cycle_energy(robot, task, d, phi, theta, z, breakdown).total
+    return run_pipeline(robot, task, d, phi, theta, z, coarse=coarse, breakdown=breakdown).energy

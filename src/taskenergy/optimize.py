@@ -98,7 +98,7 @@ class Evaluator:
             if not isinstance(task, SegmentTask):
                 raise InputError("the TEI objective is defined for single segments, not for cycles")
             return trajectory_energy_index(self.robot, task, *task.endpoints(*where))[0]
-        return self._measure(task_energy(self.robot, task, *where))
+        return self._measure(task_energy(self.robot, task, *where, breakdown=False))
 
     def _measure(self, e) -> np.ndarray:
         if self.measure == "energy":

@@ -68,15 +68,17 @@ def peak(x):
 
 
 @kernel
-def _integrands(qd, qdd, tau, tau_g, tau_f, c):
-    """The integrands of one joint at one sample: the drive chain (:func:`sample_power`) and the
-    breakdown terms [W], the squared rigid-body torque [N^2 m^2] and the current [A]; ``c`` the
-    joint's drive constants (K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen).
+def _integrands(b, j, k, c):
+    """The integrands of joint j at sample k of the histories b (6, n_joints, n): the drive chain
+    (:func:`sample_power`) and the breakdown terms [W], the squared rigid-body torque [N^2 m^2]
+    and the current [A]; ``c`` the joint's drive constants (K_r, eta_r, gear_printed, I_m, f_v,
+    f_s, K_t, K_e, R, eta_d, regen).
 
     Returns (P, P_c, P_r, copper, friction, gravity, kinetic, gearbox, driver, emf, tau_sq, i);
     P = P_c - P_r (Eq. 19) = copper + friction + gravity + kinetic + gearbox + driver + emf.
     """
     Kr, er, gp, Ij, fv, fs, Kt, Ke, Rj, ed, rg = c
+    qd, qdd, tau, tau_g, tau_f = b[1, j, k], b[2, j, k], b[3, j, k], b[4, j, k], b[5, j, k]
     P, i, copper, shaft, vi, fric_m, rotor = sample_power(qd, qdd, tau, Kr, er, gp, Ij, fv, fs, Kt, Ke, Rj, ed, rg)
     P_c, P_r = split_power(P)
     rigid = tau - tau_f
@@ -116,7 +118,8 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     :meth:`MotionLaw.coarse_weights`, or zeros), for the error estimate;
     dr : drive constants (K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e,
     R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus, parts,
-    peak_tau, peak_i, tau_sq, coarse) result rows to fill, coarse (n, 4) the sums
+    peak_tau, peak_i, tau_sq, coarse) result rows to fill, parts (n, 7) the breakdown
+    terms (or (n, 0): none computed), coarse (n, 4) the sums
     of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (3, n) for the
     summed power of all drives, |tau| and |i|.  Joint by joint along the
     samples, the sums in registers and the peaks taken afterwards, so that
@@ -128,7 +131,10 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, coarse = res
     n_j, n_t = b.shape[1], b.shape[2]
     bus, abs_tau, abs_i = scratch[0, :n_t], scratch[1, :n_t], scratch[2, :n_t]
-    cu = fr = gr = kin = gear = drv = emf = ec2 = er2 = 0.0
+    breakdown = parts.shape[1] > 0
+    ec2 = er2 = 0.0
+    for m in range(parts.shape[1]):
+        parts[a, m] = 0.0
     bus[:] = 0.0
     for j in range(n_j):
         ec = er = ee = sq = 0.0
@@ -146,25 +152,21 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
                 b[1, j, k] = qd_lim
         for k in range(n_t):
             wk = w[k]
-            P, P_c, P_r, copper, fric, grav, kinetic, gearbox, driver, mismatch, rigid_sq, i = _integrands(
-                b[1, j, k], b[2, j, k], b[3, j, k], b[4, j, k], b[5, j, k], c
-            )
+            P, P_c, P_r, _, _, _, _, _, _, _, rigid_sq, i = _integrands(b, j, k, c)
             ec += wk * P_c
             er += wk * P_r
             ee += wk * P
             ec2 += w2[k] * P_c
             er2 += w2[k] * P_r
             bus[k] += P
-            cu += wk * copper
-            fr += wk * fric
-            gr += wk * grav
-            kin += wk * kinetic
-            gear += wk * gearbox
-            drv += wk * driver
-            emf += wk * mismatch
             sq += wk * rigid_sq
             abs_tau[k] = abs(b[3, j, k])
             abs_i[k] = abs(i)
+        if breakdown:  # a loop of its own: 7 more sums in the loop above slowed a SCARA map by 12 %
+            for k in range(n_t):
+                terms = _integrands(b, j, k, c)
+                for m in range(parts.shape[1]):
+                    parts[a, m] += w[k] * terms[3 + m]  # copper .. emf
         for e in range(2):  # the holding values back: the histories show the state at t = 0 and T
             b[1, j, ends[e]] = held[e][0]
             b[3, j, ends[e]] = held[e][1]
@@ -188,8 +190,6 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     coarse[a, 1] = er2
     coarse[a, 2] = bus_c2
     coarse[a, 3] = bus_r2
-    for m, value in enumerate((cu, fr, gr, kin, gear, drv, emf)):
-        parts[a, m] = value
 
 
 @kernel
@@ -336,26 +336,30 @@ def run_pipeline(
     z: np.ndarray,
     history: bool = False,
     coarse: bool = False,
+    breakdown: bool = True,
 ) -> PipelineResult:
-    """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,)."""
-    return run_segment(robot, task, *task.endpoints(d, phi, theta, z), history=history, coarse=coarse)
+    """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,); ``history``,
+    ``coarse`` and ``breakdown`` as for :func:`run_segment`."""
+    return run_segment(robot, task, *task.endpoints(d, phi, theta, z), history=history, coarse=coarse,
+                       breakdown=breakdown)  # fmt: skip
 
 
 def run_segment(
     robot: RobotModel, task: SegmentTask, A: np.ndarray, B: np.ndarray, history: bool = False,
-    coarse: bool = False,
+    coarse: bool = False, breakdown: bool = True,
 ) -> PipelineResult:
     """Energy of rest-to-rest moves from A to B, each (n, 3) [m], with the law of ``task``.
 
     ``task.L`` is not used: the length is |B - A| (zero for a dwell at rest).  With ``coarse``
     (``task.n_samples`` from :meth:`MotionLaw.embedded_samples`) the energies are also
-    integrated with twice the step, into ``energy.coarse``.
+    integrated with twice the step, into ``energy.coarse``.  Without ``breakdown`` the energy
+    terms are not integrated (``energy.breakdown`` is empty); the energies are the same bits.
     """
     t, s, sd, sdd, w = task.law.sample(task.n_samples)
     w2 = task.law.coarse_weights(task.n_samples) if coarse else np.zeros(t.size)
     n, n_j = A.shape[0], robot.n_joints
     E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))
-    E_bus, parts = np.zeros((n, 2)), np.zeros((n, N_PARTS))
+    E_bus, parts = np.zeros((n, 2)), np.zeros((n, N_PARTS if breakdown else 0))
     peak_tau, peak_i, tau_sq = np.zeros((n, n_j)), np.zeros((n, n_j)), np.zeros((n, n_j))
     res = (E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, np.zeros((n, 4)))
     ok = np.zeros(n, dtype=np.bool_)
@@ -376,7 +380,7 @@ def run_segment(
     for_blocks(n, block)
     energy = EnergyArrays(
         E_c, E_e, E_r, E_bus[:, 0], E_bus[:, 1],
-        {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])},
+        {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])} if breakdown else {},
         peak_tau, peak_i, ok, tau_sq, res[-1] if coarse else np.zeros((n, 0)),
     )  # fmt: skip
     hists = {name: hist[:, :, m, :] for m, name in enumerate(HISTORY)} if history else {}
@@ -385,7 +389,7 @@ def run_segment(
     return PipelineResult(energy, hists, A, B)
 
 
-def hold_energy(robot: RobotModel, P: np.ndarray, T: float, space: str) -> EnergyArrays:
+def hold_energy(robot: RobotModel, P: np.ndarray, T: float, space: str, breakdown: bool = True) -> EnergyArrays:
     """Energies of holding the end effector at rest at P (n, 3) [m] for T [s].
 
     The drives' currents at rest carry only the static load (gravity on the
@@ -395,4 +399,4 @@ def hold_energy(robot: RobotModel, P: np.ndarray, T: float, space: str) -> Energ
     caller's own space compiles nothing more on a first run.
     """
     rest = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=T), n_samples=3, space=space)  # any law: at rest
-    return run_segment(robot, rest, P, P).energy
+    return run_segment(robot, rest, P, P, breakdown=breakdown).energy

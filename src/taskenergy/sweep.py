@@ -108,7 +108,7 @@ def evaluate_placements(
         s = slice(start, stop)
         where = placement(start, stop)
         if energy:
-            e = task_energy(robot, task, *where, coarse=coarse)
+            e = task_energy(robot, task, *where, coarse=coarse, breakdown=breakdown)
             out.energy[s] = e.drawn(mode)
             out.E_c[s] = e.E_c.sum(axis=1)
             out.E_e[s] = e.E_e.sum(axis=1)
