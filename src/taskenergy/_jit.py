@@ -127,7 +127,7 @@ class _PrivateCallees(LoweringPass):
 
     _name = "taskenergy_private_callees"
 
-    def __init__(self):
+    def __init__(self):  # numba's passes declare it abstract
         LoweringPass.__init__(self)
 
     def run_pass(self, state):

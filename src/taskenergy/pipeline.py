@@ -396,7 +396,8 @@ def hold_energy(robot: RobotModel, P: np.ndarray, T: float, space: str, breakdow
     vertical axis, for the SCARA the quill), so this is the holding power
     times T; a dwell of a cycle is exactly this.  ``space`` ("operational" or
     "joint") picks the compiled kernel: both give the holding power, and the
-    caller's own space compiles nothing more on a first run.
+    caller's own space compiles nothing more on a first run; ``breakdown`` as for
+    :func:`run_segment`.
     """
     rest = SegmentTask(L=1.0, law=MotionLaw(kind="poly3", T=T), n_samples=3, space=space)  # any law: at rest
     return run_segment(robot, rest, P, P, breakdown=breakdown).energy
