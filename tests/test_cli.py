@@ -7,6 +7,8 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -215,3 +217,28 @@ def test_cycle_takes_law_and_space(tmp_path):
         assert {s["space"] for s in doc["task"]["segments"]} == {space}
         energies[law] = doc["energy"]
     assert np.isfinite(list(energies.values())).all() and energies["poly5"] != energies["trapezoidal"]
+
+
+def _console_script(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """The ``taskenergy`` console script (``cli.run``, which ends the process without the
+    interpreter's tear-down) in a process of its own, its output piped."""
+    code = "from taskenergy.cli import run; run()"
+    return subprocess.run([sys.executable, "-c", code, *args], cwd=cwd, capture_output=True, text=True)
+
+
+def test_console_script_exit_codes_and_complete_output(tmp_path):
+    """Through the console script: the whole piped output and the files are there, bad input is
+    one line and exit 2, ``--version`` exit 0."""
+    shown = _console_script("show", "scara", "--json", cwd=tmp_path)
+    assert shown.returncode == 0 and json.loads(shown.stdout)["robot"] == "scara"
+    done = _console_script("trajectory", "scara", "--d", "0.5", "--phi", "0", "--theta", "1.0", "--z", "-0.1",
+                           "--samples", "20", "--json", "t.json", "--csv", "t.csv", cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert json.loads((tmp_path / "t.json").read_text())["robot"] == "scara"
+    assert (tmp_path / "t.csv").read_text().rstrip().count("\n") > 20
+    bad = _console_script("trajectory", "scara", "--d", "0.5", "--phi", "0", "--theta", "1.0", "--z", "-0.1",
+                          "--samples", "1", cwd=tmp_path)  # fmt: skip
+    lines = [line for line in bad.stderr.splitlines() if line.strip()]
+    assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: ") and "--samples" in lines[0]
+    version = _console_script("--version", cwd=tmp_path)
+    assert version.returncode == 0 and version.stdout.strip() == f"taskenergy {__version__}"

@@ -289,8 +289,8 @@ def _computing(robot: RobotModel, what: str) -> Iterator[None]:
     module = type(robot).__module__.rsplit(".", 1)[-1]
     cold = not is_cached(module) or not is_cached("pipeline")
     if cold:
-        console.print(f"compiling kernels, first run only (about 30 s per robot and planning space; "
-                          f"cached in {cache_folder()})", style="dim", markup=False)  # fmt: skip
+        console.print(f"compiling kernels, first run only (about 10 s per robot and planning space, "
+                      f"30 s for a 6-joint arm; cached in {cache_folder()})", style="dim", markup=False)  # fmt: skip
     if not console.is_terminal:
         yield
         return
@@ -1029,3 +1029,28 @@ def pareto(
         _save_figure(plot_pareto(ds), out / f"{r.name}_pareto.png", record)
 
 from . import cli_study  # noqa: E402,F401  (registers the study commands)
+
+
+def run() -> None:
+    """The ``taskenergy`` console script: :data:`app`, then the process ends at once.
+
+    Every output is written and closed when a command returns, so nothing is left for the
+    interpreter's tear-down (freeing every module and the compiled code) but time: 0.35 s of a
+    1.4 s warm ``trajectory`` (2026-12-16).  The exit code is typer's; stdout and stderr are
+    flushed first.  A child compiling ahead finishes its compile into the cache and ends when
+    its stdin closes.
+    """
+    try:
+        app()
+        code = 0
+    except SystemExit as stop:
+        code = stop.code
+    if isinstance(code, str):  # sys.exit("message"), as Python prints it
+        print(code, file=sys.stderr)
+        code = 1
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BrokenPipeError:  # the reader has gone (``| head``): nothing more to say to it
+        code = code or 1
+    os._exit(code or 0)
