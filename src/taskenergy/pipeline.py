@@ -163,10 +163,24 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
             abs_tau[k] = abs(b[3, j, k])
             abs_i[k] = abs(i)
         if breakdown:  # a loop of its own: 7 more sums in the loop above slowed a SCARA map by 12 %
+            s0 = s1 = s2 = s3 = s4 = s5 = s6 = 0.0  # copper .. emf, in registers (not parts[a, m])
             for k in range(n_t):
-                terms = _integrands(b, j, k, c)
-                for m in range(parts.shape[1]):
-                    parts[a, m] += w[k] * terms[3 + m]  # copper .. emf
+                wk = w[k]
+                _, _, _, t0, t1, t2, t3, t4, t5, t6, _, _ = _integrands(b, j, k, c)
+                s0 += wk * t0
+                s1 += wk * t1
+                s2 += wk * t2
+                s3 += wk * t3
+                s4 += wk * t4
+                s5 += wk * t5
+                s6 += wk * t6
+            parts[a, 0] += s0
+            parts[a, 1] += s1
+            parts[a, 2] += s2
+            parts[a, 3] += s3
+            parts[a, 4] += s4
+            parts[a, 5] += s5
+            parts[a, 6] += s6
         for e in range(2):  # the holding values back: the histories show the state at t = 0 and T
             b[1, j, ends[e]] = held[e][0]
             b[3, j, ends[e]] = held[e][1]
