@@ -44,9 +44,9 @@ def drivers():
         return feasible
 
     @routine
-    def energy_only(b, w, dr, res, scratch):
+    def energy_only(b, w, w2, dr, res, scratch):
         for a in range(res[0].shape[0]):
-            _trajectory_energy(b, w, dr, res, scratch, a)
+            _trajectory_energy(b, w, w2, dr, res, scratch, a)
 
     return hook_only, energy_only
 
@@ -69,7 +69,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from taskenergy import get_robot, parallel
-    from taskenergy.pipeline import N_PARTS, run_pipeline
+    from taskenergy.pipeline import run_pipeline
     from taskenergy.sweep import Grid, energy_map
     from taskenergy.tasks import SegmentTask
 
@@ -105,8 +105,8 @@ def main() -> None:
     b = np.zeros((6, robot.n_joints, n))  # q, qd, qdd, tau of one trajectory; its torque parts zero
     for row, h in enumerate(("q", "qd", "qdd", "tau")):
         b[row] = one.history[h][0].T
-    res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, N_PARTS, 4, 4, 4))
-    parts["energy alone"] = lambda: energy(b, w, dr, res, np.zeros((3, n)))
+    res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
+    parts["energy alone"] = lambda: energy(b, w, np.zeros(n), dr, res, np.zeros((3, n)))
     print(f"par4 case1 operational, parts ({g.size} placements x {n} samples):")
     for label, fn in parts.items():
         med, lo, cpu = timed_cpu(fn, args.repeat)

@@ -64,10 +64,10 @@ def _joint_hook(robot, qA, qB, s, sd, sdd, b):
 
 
 @kernel
-def _drives(b, w, dr, res, scratch, n):
-    """The drive chain and integral of one stored trajectory, n times."""
+def _drives(b, w, w2, dr, res, scratch, n):
+    """The drive chain and integral of one stored trajectory, n times (no breakdown, like a map)."""
     for _ in range(n):
-        _trajectory_energy(b, w, dr, res, scratch, 0)
+        _trajectory_energy(b, w, w2, dr, res, scratch, 0)
 
 
 def cpu_seconds(fn: Callable[[], object], repeat: int) -> float:
@@ -102,7 +102,7 @@ def main() -> None:
             qA, qB = joint_endpoints(robot, A, B)
             hook = lambda: _joint_hook(k, qA, qB, s, sd, sdd, b)  # noqa: E731
         feasible = hook()
-        res = tuple(np.zeros((1, m)) for m in (3, 3, 3, 2, 7, 3, 3, 3))
+        res = tuple(np.zeros((1, m)) for m in (3, 3, 3, 2, 0, 3, 3, 3, 4))
         scratch = np.zeros((3, N_SAMPLES))
         rows = {
             "energy_map": lambda: energy_map(robot, task, **GRID),
@@ -110,7 +110,7 @@ def main() -> None:
             "run_segment": lambda: run_segment(robot, task, A, B),
             "trajectory_energy_index": lambda: trajectory_energy_index(robot, task, A, B),
             "hook alone": hook,
-            "drives alone": lambda: _drives(b, w, dr, res, scratch, feasible),
+            "drives alone": lambda: _drives(b, w, np.zeros(N_SAMPLES), dr, res, scratch, feasible),
             "end points (Python)": lambda: task.endpoints(*grid.placement(0, n)),
         }
         print(f"scara poly3 {space}, 100x100x{N_SAMPLES}, {feasible} feasible: wall median, CPU least")
