@@ -9,7 +9,9 @@ processes on a shared machine disturb less.  For Case 1 also the whole
 pipeline without the map around it, the operational-space hook alone
 (Eqs. 4-15, no drives, on the paths of 100 of its placements, each 100
 times) and the drive chain and energy integral alone (Eqs. 16-20 on one
-stored trajectory, once per placement), with the CPU time per time sample.
+stored trajectory, once per placement), and a floor: the hook's square roots
+and divisions alone (one sqrt and two divisions per leg and sample, two
+divisions and one sqrt per sample for J_X^-1), with the CPU time per time sample.
 """
 
 from __future__ import annotations
@@ -48,7 +50,24 @@ def drivers():
         for a in range(res[0].shape[0]):
             _trajectory_energy(b, w, w2, dr, res, scratch, a)
 
-    return hook_only, energy_only
+    @routine
+    def roots_and_divisions(x, out, repeat):
+        # The hook's square roots and divisions and nothing else, in loops of the same shape: per leg
+        # and sample the root of Eq. 6's discriminant, 1 / (u^2 + v^2) and 1 / J_q,ii; per sample
+        # 1 / det J_X and |det J_X| / sqrt(prod of column norms).
+        n_t = x.shape[1]
+        for _ in range(repeat):
+            for i in range(4):
+                for t in range(n_t):
+                    r = np.sqrt(x[i, t])
+                    out[i, t] = 1.0 / (x[i, t] + r)
+                    out[4 + i, t] = r / (x[i, t] - 0.5)
+            for t in range(n_t):
+                det = x[0, t] * x[1, t] - x[2, t] * x[3, t]
+                out[8, t] = 1.0 / det
+                out[9, t] = abs(det) / np.sqrt(x[0, t] + x[3, t])
+
+    return hook_only, energy_only, roots_and_divisions
 
 
 def timed_cpu(fn, repeat: int) -> tuple[float, float, float]:
@@ -95,7 +114,7 @@ def main() -> None:
     dc = (B - A)[::every, :, None]
     paths = np.stack([A[::every, :, None] + s * dc, sd * dc, sdd * dc], axis=1)
     k, dr = robot.kernel_params(), robot.drive().kernel_tuple()
-    hook, energy = drivers()
+    hook, energy, floor = drivers()
     samples = g.size * n
     parts = {
         "run_pipeline": lambda: run_pipeline(robot, task, *placement),
@@ -107,6 +126,8 @@ def main() -> None:
         b[row] = one.history[h][0].T
     res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
     parts["energy alone"] = lambda: energy(b, w, np.zeros(n), dr, res, np.zeros((3, n)))
+    x = 1.0 + np.random.default_rng(0).random((4, n))
+    parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((10, n)), g.size)
     print(f"par4 case1 operational, parts ({g.size} placements x {n} samples):")
     for label, fn in parts.items():
         med, lo, cpu = timed_cpu(fn, args.repeat)
