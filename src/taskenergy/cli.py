@@ -290,7 +290,7 @@ def _computing(robot: RobotModel, what: str) -> Iterator[None]:
     cold = not is_cached(module) or not is_cached("pipeline")
     if cold:
         console.print(f"compiling kernels, first run only (about 10 s per robot and planning space, "
-                      f"30 s for a 6-joint arm; cached in {cache_folder()})", style="dim", markup=False)  # fmt: skip
+                      f"20-35 s for a 6-joint arm; cached in {cache_folder()})", style="dim", markup=False)  # fmt: skip
     if not console.is_terminal:
         yield
         return

@@ -338,7 +338,7 @@ def dls_step(A, e, N, piv, dq, m, damping):
     lu_solve(N, piv, dq, m)
 
 
-@kernel
+@uncounted
 def solve_task(k, x, y, z, q, s, max_iter, min_steps):
     """Inverse kinematics of one tool position with the orientation held, from the guess q (n,).
 
@@ -350,7 +350,8 @@ def solve_task(k, x, y, z, q, s, max_iter, min_steps):
     at machine precision rather than anywhere within the tolerances).  ``s`` is the :class:`IkScratch`; on return it
     holds, at the converged q, the tool pose, the Jacobian, the task matrix A
     and the chain's frames (for :func:`tool_bias_from_work`).  Returns True
-    when converged.
+    when converged.  Called, not inlined: every hook that solves a point shares
+    one compiled copy (docs/model-notes.md, "One IK solve is compiled once").
     """
     m = k.free.shape[0]
     for it in range(max_iter + 1):
