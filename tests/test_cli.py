@@ -120,6 +120,8 @@ REFUSED = [
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--json", "{tmp}"], "--json"),
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--json", "{file}/x.json"], "--json"),
     (["map", "scara", "--out", "{file}"], "--out"),
+    (["map", "scara", "--out", "/proc/taskenergy-out"], "cannot make a folder in /proc"),
+    (["map", "par4", "--d", "a:b:c"], "--d 'a:b:c'"),
     (["cycle", "par4", "--task", "{binary}"], "UTF-8"),
 ]  # fmt: skip
 

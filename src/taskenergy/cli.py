@@ -145,8 +145,9 @@ app = typer.Typer(
     rich_markup_mode=None,
     help="Where to put a robot task so that the robot spends the least energy doing it (SI units throughout).",
 )
-console = Console(highlight=False)
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+# no emoji codes: a user's ':b:' (in --d a:b:c) must come back verbatim, not as an emoji
+console = Console(highlight=False, emoji=False)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True, emoji=False)
 
 #: Work (placements x samples) above which a sweep shows a progress bar (~1 s).
 PROGRESS_THRESHOLD = 2_000_000

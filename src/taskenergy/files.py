@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,8 +23,12 @@ def check_output_dir(path: Path, option: str) -> None:
         parent = parent.parent
     if not parent.is_dir():
         raise InputError(f"{option} {path}: {parent} is a file, so the folder cannot be made")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{option} {path}: {parent} is not writable")
+    # a folder made and removed at once: permission bits do not tell (root passes every os.access
+    # test, yet cannot make a folder in /proc or on a read-only mount)
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".taskenergy-", dir=parent))
+    except OSError as exc:
+        raise InputError(f"{option} {path}: cannot make a folder in {parent} ({exc.strerror})") from None
 
 
 def figure_formats() -> list[str]:
