@@ -208,14 +208,25 @@ def _parse_value(text: str) -> Any:
     return {"true": True, "false": False}.get(text.lower(), text)
 
 
+def _pairs(items: list[str] | None, option: str, form: str) -> list[tuple[str, str, str]]:
+    """(item, NAME, VALUE) of each NAME=VALUE given to a repeatable option, stripped; a NAME
+    given twice is refused (the later would silently win)."""
+    out: list[tuple[str, str, str]] = []
+    seen: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not name or not value:
+            raise InputError(f"{option} {item!r}: expected {form}")
+        if name in seen:
+            raise InputError(f"{option}: {name} given twice ({seen[name]!r} and {item!r}); give it once")
+        seen[name] = item
+        out.append((item, name, value))
+    return out
+
+
 def _overrides(sets: list[str] | None) -> dict[str, Any]:
-    overrides = {}
-    for item in sets or []:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip() or not value.strip():
-            raise InputError(f"--set {item!r}: expected NAME=VALUE")
-        overrides[key.strip()] = _parse_value(value.strip())
-    return overrides
+    return {key: _parse_value(value) for _, key, value in _pairs(sets, "--set", "NAME=VALUE")}
 
 
 def _robot(name: str, variant: str | None, sets: list[str] | None) -> RobotModel:
@@ -769,31 +780,30 @@ def _write_reproduction(out: Path, reps: list[Any], summary: list[str]) -> None:
 
 
 def _parse_bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
+    form = "NAME=LOW:HIGH (SI units)"
     out = {}
-    for item in items or []:
-        name, sep, rng = item.partition("=")
-        lo, sep2, hi = rng.partition(":")
+    for item, name, rng in _pairs(items, "--bounds", form):
+        lo, sep, hi = rng.partition(":")
         try:
-            if not (sep and sep2):
+            if not sep:
                 raise ValueError
-            out[name.strip()] = (float(lo), float(hi))
+            out[name] = (float(lo), float(hi))
         except ValueError:
-            raise InputError(f"--bounds {item!r}: expected NAME=LOW:HIGH (SI units)") from None
+            raise InputError(f"--bounds {item!r}: expected {form}") from None
     return out
 
 
 def _parse_fixed(items: list[str] | None) -> dict[str, float]:
     allowed = [*PLACEMENT_VARIABLES, *TIMING_VARIABLES]
+    form = "NAME=VALUE with a number (SI units)"
     out = {}
-    for item in items or []:
-        name, sep, value = item.partition("=")
-        name = name.strip()
+    for item, name, value in _pairs(items, "--fix", form):
         if name not in allowed:
             raise InputError(f"--fix {item!r}: unknown variable {name!r}; allowed: {allowed}")
         try:
             out[name] = float(value)
         except ValueError:
-            raise InputError(f"--fix {item!r}: expected NAME=VALUE with a number (SI units)") from None
+            raise InputError(f"--fix {item!r}: expected {form}") from None
     return out
 
 
