@@ -131,8 +131,9 @@ def main() -> None:
             pin.rnea(model, data, q[i], qd[i], qdd[i])
 
     line("pin.rnea per call, Python loop", k, _seconds(python_loop, args.repeat))
-    err = max(np.abs(pin.rnea(model, data, q[i], qd[i], qdd[i]) - tau[i]).max() for i in range(1000))
-    print(f"  max |tau - pin.rnea| over 1000 samples: {err:.2e} N m")
+    checked = min(1000, q.shape[0])
+    err = max(np.abs(pin.rnea(model, data, q[i], qd[i], qdd[i]) - tau[i]).max() for i in range(checked))
+    print(f"  max |tau - pin.rnea| over {checked} samples: {err:.2e} N m")
 
     if hasattr(pin, "rneaInParallel") and hasattr(pin, "ModelPool"):
         pool = pin.ModelPool(model, 1)

@@ -1,0 +1,35 @@
+"""The benchmark scripts still run against the package (no timing is checked).
+
+Two of them call the package's private compiled routines with hand-built arguments; a change of
+those signatures broke both without any test failing (2026-12-16).  Each script runs here once,
+on its smallest settings, in its own process.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+#: script -> (its smallest arguments, a line its report must contain)
+RUNS = {
+    "bench_par4.py": (["--repeat", "1"], "the hook's roots and divisions alone"),
+    "bench_scara.py": (["--repeat", "1"], "drives alone"),
+    "bench_chain.py": (["--samples", "200", "--python-samples", "5", "--repeat", "1"], "max |tau - pin.rnea|"),
+    "bench_memory.py": (["--points", "10", "--samples", "10"], "the sweep allocates"),
+    "bench_serial.py": (["--points", "4", "--samples", "10", "--repeat", "1", "--no-compile", "--python-samples", "5"],
+                        "operational map / joint map"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("script", sorted(RUNS))
+def test_benchmark_runs(script):
+    args, expected = RUNS[script]
+    run = subprocess.run([sys.executable, str(BENCHMARKS / script), *args], capture_output=True, text=True,
+                         cwd=BENCHMARKS, timeout=600)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert expected in run.stdout, run.stdout[-2000:]
