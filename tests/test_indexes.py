@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from taskenergy import get_robot
-from taskenergy.indexes import ellipse_axes, lei_ellipse, lei_quadratic, trajectory_energy_index
+from taskenergy.indexes import ellipse_axes, lei_ellipse, lei_square, trajectory_energy_index
 from taskenergy.motion import MotionLaw
 from taskenergy.sweep import energy_map
 from taskenergy.tasks import SegmentTask
@@ -37,7 +37,7 @@ def test_eq11_equals_the_direct_distance_and_the_quadratic_form(seed):
         u = np.array([np.cos(theta), np.sin(theta)])
         direct = 1.0 / np.linalg.norm(_ellipse_point(G, u))  # Eq. 6: 1 / |P - E|
         assert lei_ellipse(a, b, phi, theta) == pytest.approx(direct, rel=1e-9)  # Eq. 11
-        assert lei_quadratic(G[0, 0], G[0, 1], G[1, 1], u[0], u[1]) == pytest.approx(direct, rel=1e-9)
+        assert np.sqrt(lei_square(G[0, 0], G[0, 1], G[1, 1], u[0], u[1])) == pytest.approx(direct, rel=1e-9)
 
 
 def test_minimum_lei_is_one_over_a_along_the_major_axis():
@@ -104,7 +104,8 @@ def test_tei_map_tracks_the_energy_map():
 @pytest.mark.parametrize("robot_name", ["scara", "par4", "ur5"])
 def test_joint_space_tei_is_the_mean_lei_along_the_forward_kinematics_path(robot_name):
     """Eq. 7 in joint space: the tool path is the forward kinematics of the joint line (the
-    robot's tool-path hook), its direction the path tangent, G from the joint positions."""
+    robot's tool-path hook), its direction the path's exact tangent (here the forward kinematics
+    of q +- 1e-5 (qB - qA), in Python), G from the joint positions."""
     from taskenergy.cases import cases_for
 
     robot = get_robot(robot_name)
@@ -119,12 +120,20 @@ def test_joint_space_tei_is_the_mean_lei_along_the_forward_kinematics_path(robot
     # the tool path as the joint-space dynamics hook gives it (Par4: Newton tracked from sample to
     # sample; its point-by-point forward_kinematics can land in the other assembly mode off the
     # vartheta = 0 poses), equal to the forward kinematics at the end points
-    _, p = robot.dynamics_joint(q[None], np.zeros_like(q)[None], np.zeros_like(q)[None])
-    p = p[0]
+    def tool_path(q):
+        return robot.dynamics_joint(q[None], np.zeros_like(q)[None], np.zeros_like(q)[None])[1][0]
+
+    p = tool_path(q)
     np.testing.assert_allclose(p[[0, -1]], robot.forward_kinematics(q[[0, -1]]), atol=1e-9)
-    d = np.gradient(p[:, :2], axis=0, edge_order=1)  # central differences, one-sided at the ends
+    h = 1e-5 / np.abs(qB - qA).max()
+    d = (tool_path(q + h * (qB - qA)) - tool_path(q - h * (qB - qA)))[:, :2]  # tangent, O(h^2)
     u = d / np.linalg.norm(d, axis=1, keepdims=True)
     G, good = robot.task_inertia(p[None], q[None])
     lei = np.sqrt(np.einsum("ki,kij,kj->k", u, G[0], u))
     assert ok[0] and good[0]
     assert tei[0] == pytest.approx((w @ lei) / t[-1], rel=1e-9)
+    # central differences along the samples, the earlier tangent, differ by more: the test tells them apart
+    c = np.gradient(p[:, :2], axis=0, edge_order=1)
+    c /= np.linalg.norm(c, axis=1, keepdims=True)
+    lei_c = np.sqrt(np.einsum("ki,kij,kj->k", c, G[0], c))
+    assert abs((w @ lei_c) / t[-1] / tei[0] - 1) > 1e-8

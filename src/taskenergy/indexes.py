@@ -17,7 +17,7 @@ import numpy as np
 from ._jit import entry, kernel
 from .parallel import for_blocks
 from .pipeline import joint_endpoints, joint_line
-from .robots.base import WORK_ROWS, RobotModel, task_inertia, tool_path
+from .robots.base import AUX_ROWS, WORK_ROWS, RobotModel, motion_inertia, task_inertia
 from .tasks import SegmentTask
 
 #: "sqrt": LEI = 1/|P - E| = sqrt(u^T G u) [sqrt(kg)], the geometry of Eq. 6;
@@ -51,22 +51,24 @@ def lei_ellipse(a, b, phi, theta):
 
 
 @kernel
-def lei_quadratic(Gxx, Gxy, Gyy, ux, uy):
-    """Local Energy Index 1/|P - E| = sqrt(u^T G u) for a unit direction u: SCARA paper, Eq. 6.
+def lei_square(Gxx, Gxy, Gyy, ux, uy):
+    """u^T G u [kg] for a unit direction u: the square of the Local Energy Index, SCARA paper, Eq. 6.
 
-    E = u / sqrt(u^T G u) is where u meets the ellipse v^T G v = 1; this is
-    Eq. 11 without the trigonometry.
+    LEI = 1/|P - E| with E = u / sqrt(u^T G u) where u meets the ellipse
+    v^T G v = 1; this is Eq. 11 without the trigonometry.
     """
-    return np.sqrt(Gxx * ux * ux + 2.0 * Gxy * ux * uy + Gyy * uy * uy)
+    return Gxx * ux * ux + 2.0 * Gxy * ux * uy + Gyy * uy * uy
 
 
 @kernel
-def _tei_mean(G, ux, uy, w, square):
-    """Time mean of the LEI along one path: SCARA paper, Eq. 7 (trapezoidal rule)."""
+def _tei_mean(m, w, square):
+    """Time mean of the LEI along one path: SCARA paper, Eq. 7 (trapezoidal rule).
+
+    m : (n,) u^T G u [kg] at the samples, the LEI's square (Eq. 6); w : (n,) the weights.
+    """
     acc = 0.0
     for k in range(w.shape[0]):
-        lei = lei_quadratic(G[0, k], G[1, k], G[2, k], ux[k], uy[k])
-        acc += w[k] * (lei * lei if square else lei)
+        acc += w[k] * (m[k] if square else np.sqrt(m[k]))
     return acc / w.sum()
 
 
@@ -81,43 +83,18 @@ def _tei_operational(robot, A, B, s, w, square, Q, tei, ok):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     G = np.zeros((3, n_t))
     P = np.zeros((3, n_t))
-    ux, uy = np.zeros(n_t), np.zeros(n_t)
+    m = np.zeros(n_t)
     for a in range(n_p):
         dx, dy, dz = B[a, 0] - A[a, 0], B[a, 1] - A[a, 1], B[a, 2] - A[a, 2]
         norm = np.sqrt(dx * dx + dy * dy)
-        ux[:] = dx / norm
-        uy[:] = dy / norm
+        ux, uy = dx / norm, dy / norm
         for k in range(n_t):
             P[0, k], P[1, k], P[2, k] = A[a, 0] + s[k] * dx, A[a, 1] + s[k] * dy, A[a, 2] + s[k] * dz
         ok[a] = norm > 0.0 and task_inertia(robot, P, Q, False, work, G)
-        tei[a] = _tei_mean(G, ux, uy, w, square) if ok[a] else np.nan
-
-
-@kernel
-def path_directions(p, ux, uy):
-    """Unit tangents (ux, uy) (n,) of a sampled planar path p (3, n) [m]: central differences.
-
-    One-sided at the two ends (t0, tf, where the speed is zero but the path
-    has a direction).  False when a tangent is zero or not finite, or for
-    fewer than 2 samples.  The interior samples are a loop of their own, so
-    that its indices are affine and it vectorises.
-    """
-    n = p.shape[1]
-    if n < 2:
-        return False
-    good = _tangent(p, 0, 1, 0, ux, uy) + _tangent(p, n - 2, n - 1, n - 1, ux, uy)
-    for k in range(1, n - 1):
-        good += _tangent(p, k - 1, k + 1, k, ux, uy)
-    return good == n
-
-
-@kernel
-def _tangent(p: np.ndarray, lo: int, hi: int, k: int, ux: np.ndarray, uy: np.ndarray) -> int:
-    """Store the unit chord from sample ``lo`` to ``hi`` of p (3, n) as the tangent at ``k``; 1 if not zero, else 0."""
-    dx, dy = p[0, hi] - p[0, lo], p[1, hi] - p[1, lo]
-    norm = np.sqrt(dx * dx + dy * dy)
-    ux[k], uy[k] = dx / norm, dy / norm
-    return 1 if norm > 0.0 else 0
+        if ok[a]:
+            for k in range(n_t):
+                m[k] = lei_square(G[0, k], G[1, k], G[2, k], ux, uy)
+        tei[a] = _tei_mean(m, w, square) if ok[a] else np.nan
 
 
 @entry
@@ -125,24 +102,21 @@ def _tangent(p: np.ndarray, lo: int, hi: int, k: int, ux: np.ndarray, uy: np.nda
 def _tei_joint(robot, qA, qB, s, sd, sdd, w, square, tei, ok):
     """TEI of straight joint-space paths between qA and qB (n, n_joints).
 
-    The tool path comes from the robot's :func:`tool_path` hook (its forward
-    kinematics), its tangent from :func:`path_directions`, G from the robot's
-    :func:`task_inertia` hook.
+    The LEI's square along the motion comes from the robot's
+    :func:`motion_inertia` hook: G along the tool path, in the direction of
+    the tool's velocity J(q) (qB - qA), exact at every sample.
     """
     n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, n_j, n_t))
-    P = np.zeros((3, n_t))
-    G = np.zeros((3, n_t))
-    ux, uy = np.zeros(n_t), np.zeros(n_t)
+    aux = np.zeros((AUX_ROWS + n_j, n_t))
+    dq = np.zeros(n_j)
+    m = np.zeros(n_t)
     for a in range(n_p):
-        ok[a] = (
-            joint_line(qA, qB, s, sd, sdd, a, path)
-            and tool_path(robot, path[0], path[1], work, P)
-            and path_directions(P, ux, uy)
-            and task_inertia(robot, P, path[0], True, work, G)
-        )
-        tei[a] = _tei_mean(G, ux, uy, w, square) if ok[a] else np.nan
+        for j in range(n_j):
+            dq[j] = qB[a, j] - qA[a, j]
+        ok[a] = joint_line(qA, qB, s, sd, sdd, a, path) and motion_inertia(robot, path[0], path[1], dq, work, aux, m)
+        tei[a] = _tei_mean(m, w, square) if ok[a] else np.nan
 
 
 def trajectory_energy_index(
@@ -156,8 +130,8 @@ def trajectory_energy_index(
 
     The direction of motion is the path tangent at every sample, rest
     included (t0, tf).  In joint space the path is the end-effector image of
-    the straight joint-space line (forward kinematics), and its tangent comes
-    from central differences along the samples.
+    the straight joint-space line (forward kinematics), and its tangent the
+    direction of J(q) (qB - qA) (the robot's :func:`motion_inertia` hook).
 
     Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
     """

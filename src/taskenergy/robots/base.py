@@ -267,8 +267,74 @@ def task_inertia(robot, p, q, have_q, work, G):
     raise NotImplementedError("called outside compiled code")
 
 
+def motion_inertia(robot, q, qd, dq, work, aux, m):
+    """The task inertia along the direction of motion of one straight joint-space path (the TEI hook).
+
+    m = u^T G u [kg] at every sample, with G the planar inertia of
+    :func:`task_inertia` and u the unit x-y direction of the tool's velocity
+    J(q) dq (exact, also at the rest end points, where the speed is zero and
+    the direction is the limit's); sqrt(m) is the LEI of the motion (SCARA
+    paper, Eq. 6).  A robot registers it like :func:`operational_trajectory`,
+    with its own closed form or :func:`motion_inertia_from_tool_path`.
+
+    Parameters
+    ----------
+    robot : the robot's kernel NamedTuple.
+    q, qd : float arrays (n_joints, n_samples) [rad or m, /s], the path q = qA + s(t) dq.
+    dq : float array (n_joints,), qB - qA [rad or m].
+    work : float array (WORK_ROWS, n_samples), scratch.
+    aux : float array (AUX_ROWS + n_joints, n_samples), scratch.
+    m : float array (n_samples,), written [kg].
+
+    Returns
+    -------
+    bool : False when any sample breaks the joint limits, is out of reach or
+    singular, or the tool does not move in the plane.
+    """
+    raise NotImplementedError("called outside compiled code")
+
+
 #: Rows of the per-trajectory scratch buffer handed to a robot.
 WORK_ROWS = 48
+#: Rows of :func:`motion_inertia`'s scratch besides n_joints more.
+AUX_ROWS = 12
+#: Largest joint step [rad or m] of the central difference in :func:`motion_inertia_from_tool_path`.
+TANGENT_STEP = 1e-6
+
+
+@kernel
+def motion_inertia_from_tool_path(robot, q, qd, dq, work, aux, m):
+    """:func:`motion_inertia` from a robot's :func:`tool_path` and :func:`task_inertia` hooks.
+
+    The direction of J(q) dq is the central difference of the tool path
+    between q + h dq and q - h dq, h = TANGENT_STEP / max |dq| (error
+    O(h^2) and the rounding of the positions over 2 h |J dq|: ~1e-10 of the
+    direction); m = u^T G u at each sample.  ``aux`` rows: the tool path,
+    the two shifted paths, G, then the shifted joint path.
+    """
+    n_j, n = q.shape
+    P, Pp, Pm, G, qs = aux[0:3], aux[3:6], aux[6:9], aux[9:12], aux[12:12 + n_j]
+    big = 0.0
+    for j in range(n_j):
+        big = max(big, abs(dq[j]))
+    if not big > 0.0:
+        return False
+    h = TANGENT_STEP / big
+    for sign, out in ((1.0, Pp), (-1.0, Pm)):
+        for j in range(n_j):
+            for t in range(n):
+                qs[j, t] = q[j, t] + sign * h * dq[j]
+        if not tool_path(robot, qs, qd, work, out):
+            return False
+    if not (tool_path(robot, q, qd, work, P) and task_inertia(robot, P, q, True, work, G)):
+        return False
+    for t in range(n):
+        dx, dy = Pp[0, t] - Pm[0, t], Pp[1, t] - Pm[1, t]
+        norm2 = dx * dx + dy * dy
+        if not norm2 > 0.0:
+            return False
+        m[t] = (G[0, t] * dx * dx + 2.0 * G[1, t] * dx * dy + G[2, t] * dy * dy) / norm2
+    return True
 
 
 @entry

@@ -30,7 +30,10 @@ from pydantic import Field
 
 from .._jit import entry, kernel
 from ..drives import DriveArrays
-from .base import WORK_ROWS, Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia, tool_path
+from .base import (
+    WORK_ROWS, Parameters, RobotModel, joint_trajectory, motion_inertia, motion_inertia_from_tool_path,
+    operational_trajectory, task_inertia, tool_path,
+)
 
 SQRT2 = np.sqrt(2.0)
 #: Quadrant signs of the motor positions and the leg constants of Eq. 5.
@@ -844,6 +847,13 @@ def par4_task_inertia(k, p, q, have_q, work, G):
 def _par4_task_inertia(k, p, q, have_q, work, G):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, p, q, have_q, work, G: par4_task_inertia(k, p, q, have_q, work, G)
+    return None
+
+
+@overload(motion_inertia, jit_options={"cache": True, "error_model": "numpy"})
+def _par4_motion_inertia(k, q, qd, dq, work, aux, m):
+    if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
+        return lambda k, q, qd, dq, work, aux, m: motion_inertia_from_tool_path(k, q, qd, dq, work, aux, m)
     return None
 
 

@@ -37,7 +37,9 @@ from pydantic import Field
 from .._jit import entry, kernel
 from ..drives import DriveArrays
 from ..sincos import sincos
-from .base import Parameters, RobotModel, joint_trajectory, operational_trajectory, task_inertia, tool_path
+from .base import (
+    Parameters, RobotModel, joint_trajectory, motion_inertia, operational_trajectory, task_inertia, tool_path,
+)
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -612,6 +614,35 @@ def scara_task_inertia(k, p, q, have_q, work, G):
     return good == n
 
 
+@kernel
+def scara_motion_inertia(k, q, dq, m):
+    """u^T G u [kg] along a straight joint-space path q (3, n) moving by dq (3,), the hook
+    :func:`~taskenergy.robots.base.motion_inertia`: SCARA paper, Eqs. 3, 12 and 14.
+
+    With v = J dq the tool's planar velocity direction (joints 1-2 block of
+    Eq. 12) and G = J^-T M J^-1, u^T G u = dq^T M dq / |J dq|^2 (twice the
+    kinetic energy over the squared tool speed); both depend on theta_2 alone:
+    |J dq|^2 = a1^2 dq1^2 + a2^2 (dq1 + dq2)^2 + 2 a1 a2 cos(theta_2) dq1 (dq1 + dq2).
+    One sin/cos per sample (the polynomial :func:`~taskenergy.sincos.sincos`),
+    no forward kinematics.  False, before any m, when a sample breaks the
+    joint limits, when any |sin theta_2| < tol, or when dq moves the tool only
+    vertically.
+    """
+    if not path_within_joint_limits(k, q):
+        return False
+    d1, d2 = dq[0], dq[1]
+    d12 = d1 + d2
+    a1, a2 = k.a1, k.a2
+    good = 0
+    for t in range(q.shape[1]):
+        s2, c2 = sincos(q[1, t])
+        M11, M12, M22, _ = mass_matrix(c2, k.A11, k.A12, k.A22, k.A33, k.B)
+        speed2 = a1 * a1 * d1 * d1 + a2 * a2 * d12 * d12 + 2.0 * a1 * a2 * c2 * d1 * d12
+        m[t] = (M11 * d1 * d1 + 2.0 * M12 * d1 * d2 + M22 * d2 * d2) / speed2
+        good += (np.abs(s2) >= k.tol) & (speed2 > 0.0)
+    return good == q.shape[1]
+
+
 def _is_scara(k) -> bool:
     return isinstance(k, types.BaseNamedTuple) and k.instance_class is ScaraKernel
 
@@ -641,6 +672,13 @@ def _scara_tool_path(k, q, qd, work, pos):
 def _scara_task_inertia(k, p, q, have_q, work, G):
     if _is_scara(k):
         return lambda k, p, q, have_q, work, G: scara_task_inertia(k, p, q, have_q, work, G)
+    return None
+
+
+@overload(motion_inertia, jit_options={"cache": True, "error_model": "numpy"})
+def _scara_motion_inertia(k, q, qd, dq, work, aux, m):
+    if _is_scara(k):
+        return lambda k, q, qd, dq, work, aux, m: scara_motion_inertia(k, q, dq, m)
     return None
 
 

@@ -34,8 +34,8 @@ from .._jit import entry, kernel, routine, uncounted
 from ..drives import SPEED_AT_REST, DriveArrays, rest_sign
 from ..errors import InputError
 from .base import (
-    ModelFile, Parameters, RobotModel, build_parameters, joint_trajectory, operational_trajectory, task_inertia,
-    tool_path,
+    ModelFile, Parameters, RobotModel, build_parameters, joint_trajectory, motion_inertia,
+    motion_inertia_from_tool_path, operational_trajectory, task_inertia, tool_path,
 )
 from .card import TCP_FRAME, Card, build_model
 from .chain import (
@@ -683,6 +683,13 @@ def _serial_tool_path(k, q, qd, work, pos):
 def _serial_task_inertia(k, p, q, have_q, work, G):
     if _is_serial(k):
         return lambda k, p, q, have_q, work, G: serial_task_inertia(k, p, q, have_q, work, G)
+    return None
+
+
+@overload(motion_inertia, jit_options={"cache": True, "error_model": "numpy"})
+def _serial_motion_inertia(k, q, qd, dq, work, aux, m):
+    if _is_serial(k):
+        return lambda k, q, qd, dq, work, aux, m: motion_inertia_from_tool_path(k, q, qd, dq, work, aux, m)
     return None
 
 
