@@ -17,7 +17,7 @@ import numpy as np
 from ._jit import entry, kernel
 from .parallel import for_blocks
 from .pipeline import joint_endpoints, joint_line
-from .robots.base import AUX_ROWS, WORK_ROWS, RobotModel, motion_inertia, task_inertia
+from .robots.base import AUX_ROWS, WORK_ROWS, RobotModel, lei_square, motion_inertia, task_inertia
 from .tasks import SegmentTask
 
 #: "sqrt": LEI = 1/|P - E| = sqrt(u^T G u) [sqrt(kg)], the geometry of Eq. 6;
@@ -48,16 +48,6 @@ def lei_ellipse(a, b, phi, theta):
     """
     beta = np.arctan(a / b * np.tan(theta - phi))
     return 1.0 / np.sqrt(a * a * np.cos(beta) ** 2 + b * b * np.sin(beta) ** 2)
-
-
-@kernel
-def lei_square(Gxx, Gxy, Gyy, ux, uy):
-    """u^T G u [kg] for a unit direction u: the square of the Local Energy Index, SCARA paper, Eq. 6.
-
-    LEI = 1/|P - E| with E = u / sqrt(u^T G u) where u meets the ellipse
-    v^T G v = 1; this is Eq. 11 without the trigonometry.
-    """
-    return Gxx * ux * ux + 2.0 * Gxy * ux * uy + Gyy * uy * uy
 
 
 @kernel

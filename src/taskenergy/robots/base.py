@@ -303,6 +303,18 @@ TANGENT_STEP = 1e-6
 
 
 @kernel
+def lei_square(Gxx, Gxy, Gyy, ux, uy):
+    """u^T G u [kg] for a unit direction u: the square of the Local Energy Index, SCARA paper, Eq. 6.
+
+    LEI = 1/|P - E| with E = u / sqrt(u^T G u) where u meets the ellipse
+    v^T G v = 1; this is Eq. 11 without the trigonometry.  Here, beside the
+    hook whose result it is, so that the robots' hooks and
+    :mod:`taskenergy.indexes` share it.
+    """
+    return Gxx * ux * ux + 2.0 * Gxy * ux * uy + Gyy * uy * uy
+
+
+@kernel
 def motion_inertia_from_tool_path(robot, q, qd, dq, work, aux, m):
     """:func:`motion_inertia` from a robot's :func:`tool_path` and :func:`task_inertia` hooks.
 
@@ -330,10 +342,10 @@ def motion_inertia_from_tool_path(robot, q, qd, dq, work, aux, m):
         return False
     for t in range(n):
         dx, dy = Pp[0, t] - Pm[0, t], Pp[1, t] - Pm[1, t]
-        norm2 = dx * dx + dy * dy
-        if not norm2 > 0.0:
+        norm = np.sqrt(dx * dx + dy * dy)
+        if not norm > 0.0:
             return False
-        m[t] = (G[0, t] * dx * dx + 2.0 * G[1, t] * dx * dy + G[2, t] * dy * dy) / norm2
+        m[t] = lei_square(G[0, t], G[1, t], G[2, t], dx / norm, dy / norm)
     return True
 
 
