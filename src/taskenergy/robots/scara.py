@@ -624,9 +624,9 @@ def scara_motion_inertia(k, q, dq, m):
     kinetic energy over the squared tool speed); both depend on theta_2 alone:
     |J dq|^2 = a1^2 dq1^2 + a2^2 (dq1 + dq2)^2 + 2 a1 a2 cos(theta_2) dq1 (dq1 + dq2).
     One sin/cos per sample (the polynomial :func:`~taskenergy.sincos.sincos`),
-    no forward kinematics.  False, before any m, when a sample breaks the
-    joint limits, when any |sin theta_2| < tol, or when dq moves the tool only
-    vertically.
+    no forward kinematics.  False when a sample breaks the joint limits
+    (checked first, before any m), when any |sin theta_2| < tol, or when dq
+    moves the tool only vertically.
     """
     if not path_within_joint_limits(k, q):
         return False
