@@ -5,8 +5,9 @@ Each map is timed warm (compiled code cached on disk and loaded), the median
 of ``--repeat`` runs, on one thread and on all threads (NUMBA_NUM_THREADS),
 the runs of the two taking turns (this machine's speed drifts), with the ratio
 between them, and beside it the machine's own ceiling for that ratio: as many
-processes as threads, each running the one-thread map at the same time, against
-one process alone (no GIL, nothing shared); then the maps with samples chosen by
+processes as threads, started together, each running the one-thread map, their
+speeds summed relative to one process alone (no GIL, nothing shared; median and
+range of 5, :func:`copies_ceiling`); then the maps with samples chosen by
 ``rtol=1e-3`` against the paper's fixed counts (timed on the same grids), with
 their largest error on a 40 x 40 grid against a 10,000-sample reference.  The compile time is measured in a fresh
 process with an empty numba cache.
@@ -49,23 +50,42 @@ def on_threads(threads: int, fn):
     return run
 
 
-def copies_ceiling(name: str, copies: int, repeat: int) -> float:
-    """copies x (one-thread time of map ``name`` alone) / (its time with ``copies`` processes
-    running it at once), each the median of ``repeat`` maps per process (the slowest process);
-    the median of 5 such ratios, each from two runs one after the other (the machine drifts)."""
+def copies_ceiling(name: str, copies: int, repeat: int) -> tuple[float, float, float]:
+    """What the machine gives ``copies`` independent workers at once, for map ``name``: the sum
+    over ``copies`` processes running it at the same time of (one-thread time of one process
+    alone) / (its time beside the others), each the median of ``repeat`` maps; median, min and
+    max of 5 such ratios, each from two runs one after the other (the machine drifts).
 
-    def run(k: int) -> float:
+    The processes start their maps together (each waits, warm, for a "go" on its stdin): their
+    imports and warm-up take seconds, the maps a fraction of one, so unsynchronised copies ran
+    mostly one after the other and the "ceiling" was the copies count whatever the machine.  The
+    sum of throughputs, not copies x the slowest, because the cores of a shared VM are not
+    equally fast at a time (one ran at full speed while the other ran 1.3-2.4x slower, 2026-12-16),
+    and the threads of a map share its blocks by who finishes first (:mod:`taskenergy.parallel`).
+    """
+
+    def run(k: int) -> list[float]:
         cmd = [sys.executable, __file__, "--copy", name, "--repeat", str(repeat)]
-        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(k)]
-        return max(float(p.communicate()[0]) for p in procs)
+        procs = [subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True) for _ in range(k)]
+        for p in procs:
+            p.stdout.readline()  # "ready": imported, loaded and warm
+        for p in procs:
+            p.stdin.write("go\n")
+            p.stdin.flush()
+        return [float(p.communicate()[0]) for p in procs]
 
     import statistics
 
-    return statistics.median(copies * run(1) / run(copies) for _ in range(5))
+    ratios = []
+    for _ in range(5):
+        alone = run(1)[0]
+        ratios.append(sum(alone / t for t in run(copies)))
+    return statistics.median(ratios), min(ratios), max(ratios)
 
 
 def copy_main(name: str, repeat: int) -> None:
-    """One process of :func:`copies_ceiling`: print the median one-thread time of map ``name``."""
+    """One process of :func:`copies_ceiling`: warm up, say "ready", wait for "go" on stdin, then
+    print the median one-thread time of ``repeat`` maps ``name``."""
     import statistics
     import time
 
@@ -80,6 +100,8 @@ def copy_main(name: str, repeat: int) -> None:
     robot = get_robot(robot_name)
     parallel.set_threads(1)
     energy_map(robot, task, **grid)
+    print("ready", flush=True)
+    sys.stdin.readline()
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -137,7 +159,8 @@ def main() -> None:
             print(f"{name}{kind} {shape}x{n}: 1 thread {t1:.4f} s (min {lo1:.4f}, max {hi1:.4f}); "
                   f"{parallel.default_threads()} threads {tn:.4f} s (min {lon:.4f}, max {hin:.4f}); "
                   f"speedup {t1 / tn:.2f}" + (f"; energy / TEI time {energy_time / t1:.2f}" if kind else "")
-                  + ("" if kind else f"; machine ceiling {copies_ceiling(name, parallel.default_threads(), 10):.2f}"))
+                  + ("" if kind else "; machine ceiling {:.2f} ({:.2f}-{:.2f})".format(
+                      *copies_ceiling(name, parallel.default_threads(), 10))))
             energy_time = t1
     print("rtol = 1e-3 against the paper's samples: largest error on a 40 x 40 grid against 10,000 "
           "samples; time on the 100 x 100 grid, one thread and all threads:")
