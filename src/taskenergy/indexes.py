@@ -135,10 +135,8 @@ def trajectory_energy_index(
         def block(rows: slice) -> None:
             _tei_operational(k, A[rows], B[rows], s, w, square, np.zeros((robot.n_joints, s.size)), tei[rows], ok[rows])
     else:
-        qA, qB = joint_endpoints(robot, A, B)
-
-        def block(rows: slice) -> None:
-            _tei_joint(k, qA[rows], qB[rows], s, sd, sdd, w, square, tei[rows], ok[rows])
+        def block(rows: slice) -> None:  # the end points' inverse kinematics in the block's thread
+            _tei_joint(k, *joint_endpoints(robot, A[rows], B[rows]), s, sd, sdd, w, square, tei[rows], ok[rows])
 
     for_blocks(n, block)
     return tei, ok

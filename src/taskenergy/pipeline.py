@@ -385,11 +385,12 @@ def run_segment(
     compiled = _joint_kernel if task.space == "joint" else _operational_kernel
     if not compiled.signatures:  # this process has not loaded the kernel yet: it may be a first run
         _prebuild_routines(w, w2, dr, tuple(r[:0] for r in res), hist, pos)
-    ends = joint_endpoints(robot, A, B) if task.space == "joint" else (A, B)
+    joint = task.space == "joint"
 
-    def block(rows: slice) -> None:
-        compiled(k, ends[0][rows], ends[1][rows], s, sd, sdd, w, w2, dr, tuple(r[rows] for r in res), ok[rows],
-                 hist[rows], pos[rows])  # fmt: skip
+    def block(rows: slice) -> None:  # the end points' inverse kinematics too runs in the block's thread
+        start, end = joint_endpoints(robot, A[rows], B[rows]) if joint else (A[rows], B[rows])
+        compiled(k, start, end, s, sd, sdd, w, w2, dr, tuple(r[rows] for r in res), ok[rows], hist[rows],
+                 pos[rows])  # fmt: skip
 
     for_blocks(n, block)
     energy = EnergyArrays(
