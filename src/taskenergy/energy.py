@@ -75,6 +75,18 @@ def sample_power(qd, qdd, tau, K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e
     return electric_power(v, i, eta_d, regen), i, R * i * i, tau_gear * qd_m, v * i, friction, rotor
 
 
+def motor_sum(x: np.ndarray) -> np.ndarray:
+    """Sum over the motors of x (n, n_joints): (n,), the columns added in order.
+
+    numpy reduces a short contiguous axis through its general iterator: ``x.sum(axis=1)`` of
+    10,000 x 3 took 144 us against 15 us column by column (2026-12-16), and a map takes five.
+    """
+    out = x[:, 0].copy()
+    for j in range(1, x.shape[1]):
+        out += x[:, j]
+    return out
+
+
 def torque_index(tau_sq: np.ndarray, duration: float) -> np.ndarray:
     """Gravity-aware index of a trajectory [N m]: sqrt(sum_j int_0^T tau_j^2 dt / T), tau_sq (n, n_joints).
 
@@ -84,7 +96,7 @@ def torque_index(tau_sq: np.ndarray, duration: float) -> np.ndarray:
     only the inertia ellipse along the path, it carries the cost of holding a
     spatial arm against gravity (docs/model-notes.md, "Serial arms", LEI/TEI).
     """
-    return np.sqrt(tau_sq.sum(axis=-1) / duration)
+    return np.sqrt(motor_sum(tau_sq) / duration)
 
 
 @dataclass
@@ -126,16 +138,16 @@ class EnergyArrays:
         ``shared_bus``: the motors' powers are summed before clipping.
         """
         if regeneration == "none":
-            return self.E_c.sum(axis=1)
+            return motor_sum(self.E_c)
         if regeneration == "per_axis":
-            return self.E_e.sum(axis=1)
+            return motor_sum(self.E_e)
         if regeneration == "shared_bus":
             return self.E_bus_c
         raise ValueError(f"regeneration must be one of {REGENERATION_MODES}, not {regeneration!r}")
 
     def dumped(self, regeneration: str) -> np.ndarray:
         """Braking energy [J], shape (n,), that the regeneration mode throws away."""
-        return self.drawn(regeneration) - self.E_e.sum(axis=1)
+        return self.drawn(regeneration) - motor_sum(self.E_e)
 
     @classmethod
     def in_sequence(cls, parts: list[EnergyArrays]) -> EnergyArrays:

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from .energy import motor_sum
 from .errors import InputError
 from .indexes import trajectory_energy_index
 from .motion import MotionLaw
@@ -105,7 +106,7 @@ class Evaluator:
             return e.drawn(self.robot.regeneration)
         if self.measure == "E_bus":
             return e.E_bus_c
-        return getattr(e, self.measure).sum(axis=1)
+        return motor_sum(getattr(e, self.measure))
 
     def penalised(self, X: np.ndarray) -> np.ndarray:
         v = self.energy(X)

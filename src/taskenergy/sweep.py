@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS
+from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS, motor_sum
 from .errors import InputError
 from .robots.base import RobotModel, within_limits
 from .indexes import LeiForm, trajectory_energy_index
@@ -110,9 +110,9 @@ def evaluate_placements(
         if energy:
             e = task_energy(robot, task, *where, coarse=coarse, breakdown=breakdown)
             out.energy[s] = e.drawn(mode)
-            out.E_c[s] = e.E_c.sum(axis=1)
-            out.E_e[s] = e.E_e.sum(axis=1)
-            out.E_r[s] = e.E_r.sum(axis=1)
+            out.E_c[s] = motor_sum(e.E_c)
+            out.E_e[s] = motor_sum(e.E_e)
+            out.E_r[s] = motor_sum(e.E_r)
             out.E_c_motor[s] = e.E_c
             out.peak_torque[s] = e.peak_torque
             out.feasible[s] &= e.feasible
@@ -157,9 +157,15 @@ def available_memory() -> int | None:
         return None
 
 
+#: Result arrays [bytes] too small to check against the available memory: reading it costs
+#: 0.25 ms, 1 % of a 100 x 100 SCARA map, and a machine short of 64 MiB cannot run Python anyway.
+UNCHECKED_BYTES = 2**26
+
+
 def check_memory(n: int, n_joints: int, n_terms: int = 0) -> None:
     """Refuse, before computing, a map whose result arrays would not fit in memory."""
-    need, have = result_bytes(n, n_joints, n_terms), available_memory()
+    need = result_bytes(n, n_joints, n_terms)
+    have = available_memory() if need > UNCHECKED_BYTES else None
     if have is not None and need > have:
         raise InputError(
             f"grid of {n:,} placements: its results need {need / 2**30:.3g} GiB, "

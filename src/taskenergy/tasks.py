@@ -101,6 +101,8 @@ def segment_endpoints(
     """
     d, phi, theta, z = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (d, phi, theta, z)))
     r = 0.5 * L
-    c = np.stack([d * np.cos(phi), d * np.sin(phi), z], axis=-1)
-    u = np.stack([np.cos(theta + phi), np.sin(theta + phi), np.zeros_like(d)], axis=-1)
-    return c - r * u, c + r * u
+    A, B = np.empty(d.shape + (3,)), np.empty(d.shape + (3,))
+    for i, (c, u) in enumerate(((d * np.cos(phi), np.cos(theta + phi)), (d * np.sin(phi), np.sin(theta + phi)))):
+        A[..., i], B[..., i] = c - r * u, c + r * u  # by column: np.stack of the rows cost twice as much
+    A[..., 2], B[..., 2] = z, z
+    return A, B

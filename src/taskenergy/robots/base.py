@@ -13,6 +13,7 @@ in the robot base frame (z up); joint arrays have shape ``(..., n_joints)``
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -389,8 +390,8 @@ def within_limits(robot: RobotModel, peak_torque: np.ndarray, peak_current: np.n
     ok = np.ones(peak_torque.shape[0], dtype=bool)
     for peak, key in ((peak_torque, "tau_max"), (peak_current, "i_max")):
         limit = robot.limits()[key]
-        if limit is not None:
-            ok &= ~np.any(peak > limit, axis=1)
+        for j in range(peak.shape[1] if limit is not None else 0):  # by column: see energy.motor_sum
+            ok &= ~(peak[:, j] > limit[j])
     return ok
 
 
@@ -450,9 +451,10 @@ class RobotModel(ABC):
         merged = {**self.overrides, **overrides}
         return type(self)(self.variant, merged)
 
-    @property
+    @functools.cached_property
     def overrides(self) -> dict[str, Any]:
-        """Every parameter that differs from the parameter file with its variant."""
+        """Every parameter that differs from the parameter file with its variant (the parameters
+        are frozen: found once, by validating the file again)."""
         base = build_parameters(self.parameters_class, self.file, self.variant)
         return {
             k: v for k, v in self.params.model_dump().items() if getattr(base, k) != v
