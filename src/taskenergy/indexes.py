@@ -98,7 +98,7 @@ def _tei_joint(robot, qA, qB, s, sd, sdd, w, square, tei, ok):
     """
     n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
-    path = np.zeros((3, n_j, n_t))
+    path = np.zeros((2, n_j, n_t))  # q, qd: no qdd (joint_line)
     aux = np.zeros((AUX_ROWS + n_j, n_t))
     dq = np.zeros(n_j)
     m = np.zeros(n_t)

@@ -272,17 +272,20 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
 def joint_line(qA, qB, s, sd, sdd, a, path):
     """Straight joint-space path of placement ``a`` from qA[a] to qB[a] (n, n_joints) along the law s(t).
 
-    Writes path (3, n_joints, n_t): q, qd, qdd.  False when an end point is
-    unreachable (NaN).
+    Writes path (r, n_joints, n_t), the rows it has of q, qd, qdd (r = 3 for the dynamics, 2 for
+    the TEI, which needs no qdd).  False when an end point is unreachable (NaN).
     """
     good = True
+    rates = path.shape[0]
     for j in range(qA.shape[1]):
         dq = qB[a, j] - qA[a, j]
         good = good and np.isfinite(dq)
         for k in range(s.shape[0]):
             path[0, j, k] = qA[a, j] + s[k] * dq
-            path[1, j, k] = sd[k] * dq
-            path[2, j, k] = sdd[k] * dq
+            if rates > 1:
+                path[1, j, k] = sd[k] * dq
+            if rates > 2:
+                path[2, j, k] = sdd[k] * dq
     return good
 
 
