@@ -18,8 +18,11 @@ from .errors import InputError
 
 #: Fewest placements worth a thread of their own (below, one call does it all).
 MIN_BLOCK = 8
-#: Blocks per thread of a batch: see :func:`for_blocks`.
-BLOCKS_PER_THREAD = 8
+#: Blocks per thread of a batch: see :func:`for_blocks`.  Each block pays ~0.1 ms of Python under
+#: the GIL (slices, typing the call, the end points' IK); with 8, a 10,000-placement SCARA TEI map
+#: on 2 threads took 6.3-7.6 ms, with 4 4.9-5.9 ms, its energy maps 3-12 % less, a Par4 map 3 % more
+#: (2026-12-16).
+BLOCKS_PER_THREAD = 4
 
 
 def default_threads() -> int:

@@ -340,8 +340,13 @@ class PipelineResult:
 
 
 def joint_endpoints(robot: RobotModel, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Joint positions (n, n_joints) of the end points; NaN rows where unreachable."""
-    return robot.inverse_kinematics(A), robot.inverse_kinematics(B)
+    """Joint positions (n, n_joints) of the end points; NaN rows where unreachable.
+
+    One call for both: a call costs ~45 us of Python and typing besides the solves (a SCARA's
+    625 points, 2026-12-16), which the GIL serialises across the blocks of a map.
+    """
+    q = robot.inverse_kinematics(np.stack((A, B)))
+    return q[0], q[1]
 
 
 def run_pipeline(
