@@ -10,8 +10,8 @@ pipeline without the map around it, the operational-space hook alone
 (Eqs. 4-15, no drives, on the paths of 100 of its placements, each 100
 times) and the drive chain and energy integral alone (Eqs. 16-20 on one
 stored trajectory, once per placement), and a floor: the hook's square roots
-and divisions alone (one sqrt and two divisions per leg and sample, two
-divisions and one sqrt per sample for J_X^-1), with the CPU time per time sample.
+and divisions alone (one sqrt and two divisions per leg and sample, one
+division per sample for J_X^-1), with the CPU time per time sample.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def drivers():
     def roots_and_divisions(x, out, repeat):
         # The hook's square roots and divisions and nothing else, in loops of the same shape: per leg
         # and sample the root of Eq. 6's discriminant, 1 / (u^2 + v^2) and 1 / J_q,ii; per sample
-        # 1 / det J_X and |det J_X| / sqrt(prod of column norms).
+        # 1 / det J_X (its regularity test is squared: no root, no division).
         n_t = x.shape[1]
         for _ in range(repeat):
             for i in range(4):
@@ -63,9 +63,7 @@ def drivers():
                     out[i, t] = 1.0 / (x[i, t] + r)
                     out[4 + i, t] = r / (x[i, t] - 0.5)
             for t in range(n_t):
-                det = x[0, t] * x[1, t] - x[2, t] * x[3, t]
-                out[8, t] = 1.0 / det
-                out[9, t] = abs(det) / np.sqrt(x[0, t] + x[3, t])
+                out[8, t] = 1.0 / (x[0, t] * x[1, t] - x[2, t] * x[3, t])
 
     return hook_only, energy_only, roots_and_divisions
 
@@ -127,7 +125,7 @@ def main() -> None:
     res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
     parts["energy alone"] = lambda: energy(b, w, np.zeros(n), dr, res, np.zeros((3, n)))
     x = 1.0 + np.random.default_rng(0).random((4, n))
-    parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((10, n)), g.size)
+    parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((9, n)), g.size)
     print(f"par4 case1 operational, parts ({g.size} placements x {n} samples):")
     for label, fn in parts.items():
         med, lo, cpu = timed_cpu(fn, args.repeat)

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from _physics import closure_coefficients, elbow_points, elbow_side, platform_points
+from _physics import closure_coefficients, elbow_points, elbow_side, inverse_kinematics, platform_points
+from taskenergy.indexes import trajectory_energy_index
+from taskenergy.pipeline import run_segment
+from taskenergy.tasks import SegmentTask, segment_endpoints
 
 
 def _with_rotation(p, vartheta=0.0):
@@ -111,3 +115,38 @@ def test_unreachable_point_is_nan(par4):
     q = par4.inverse_kinematics(np.array([[2.0, 0.0, -0.9], [0.0, 0.0, -3.0], [0.1, 0.0, -0.9]]))
     assert np.all(np.isnan(q[:2]))
     assert np.all(np.isfinite(q[2]))
+
+
+def _condition_measures(P, p):
+    """Smallest |det J_X| / prod(column norms) and |J_q,ii| / (r_u r_l) along the positions p
+    (n, 3) at vartheta = 0, from Eqs. 1-5 here: the closure |B_i - A_i|^2 = r_l^2 has the
+    gradients 2 (B_i - A_i) . dB_i/dX in X = (x, y, z, vartheta) (row i of J_X) and
+    -2 (B_i - A_i) . dA_i/dq_i in q_i (J_q,ii), dB/dvartheta and dA/dq by central differences."""
+    q, h = inverse_kinematics(P, p), 1e-6
+    r = platform_points(P, p) - elbow_points(P, q)
+    dB = (platform_points(P, p, h) - platform_points(P, p, -h)) / (2 * h)
+    dA = (elbow_points(P, q + h) - elbow_points(P, q - h)) / (2 * h)
+    JX = np.concatenate([r, np.sum(r * dB, -1, keepdims=True)], -1)
+    parallel = np.abs(np.linalg.det(JX)) / np.prod(np.linalg.norm(JX, axis=-2), -1)
+    serial = np.abs(np.sum(r * dA, -1)) / (P.r_u * P.r_l)
+    return parallel.min(), serial.min()
+
+
+@pytest.mark.parametrize(
+    "placement, limiting",
+    [((0.6, 0.7, 0.3, -1.0), "parallel"), ((0.5, 0.8, 0.0, -0.6), "serial")],
+)
+def test_singularity_masks_follow_condition_measures(variant, law, placement, limiting):
+    """A straight move is masked exactly when ``singularity_tol`` exceeds the smallest
+    condition measure along its samples, in the energy and the TEI: one move whose parallel
+    measure (J_X) limits it and one whose serial measure (J_q) does."""
+    task = SegmentTask(L=0.15, law=law, n_samples=150)
+    A, B = (e.reshape(1, 3) for e in segment_endpoints(*placement, task.L))
+    s = task.law.sample(task.n_samples)[1]
+    measures = dict(zip(("parallel", "serial"), _condition_measures(variant().params, A + s[:, None] * (B - A))))
+    smallest = measures[limiting]
+    assert smallest == min(measures.values()) and 1.01 * smallest < 0.5
+    for tol, feasible in ((0.99 * smallest, True), (1.01 * smallest, False)):
+        robot = variant(singularity_tol=tol)
+        assert run_segment(robot, task, A, B).energy.feasible[0] == feasible
+        assert trajectory_energy_index(robot, task, A, B)[1][0] == feasible

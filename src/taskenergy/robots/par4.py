@@ -305,23 +305,13 @@ def payload_force(xdd, ydd, zdd, vdd, m_p, I_p, g):
 def _inverse_transposed(
     a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33
 ):  # fmt: skip
-    """A^-T of a 4x4 matrix A (cofactor formula, no branches), row-major 16-tuple.
-
-    Also returns |det A| / prod(column norms of A): 1 for orthogonal columns,
-    0 when singular, invariant to the units of each operational coordinate.
-    """
+    """A^-T of a 4x4 matrix A (cofactor formula, no branches), row-major 16-tuple, and det A."""
     s0, s1, s2 = a00 * a11 - a10 * a01, a00 * a12 - a10 * a02, a00 * a13 - a10 * a03
     s3, s4, s5 = a01 * a12 - a11 * a02, a01 * a13 - a11 * a03, a02 * a13 - a12 * a03
     c5, c4, c3 = a22 * a33 - a32 * a23, a21 * a33 - a31 * a23, a21 * a32 - a31 * a22
     c2, c1, c0 = a20 * a33 - a30 * a23, a20 * a32 - a30 * a22, a20 * a31 - a30 * a21
     det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
     r = 1.0 / det
-    norms = np.sqrt(  # one square root of the product of the squared norms, not four
-        (a00 * a00 + a10 * a10 + a20 * a20 + a30 * a30)
-        * (a01 * a01 + a11 * a11 + a21 * a21 + a31 * a31)
-        * (a02 * a02 + a12 * a12 + a22 * a22 + a32 * a32)
-        * (a03 * a03 + a13 * a13 + a23 * a23 + a33 * a33)
-    )
     return (
         (a11 * c5 - a12 * c4 + a13 * c3) * r, (-a10 * c5 + a12 * c2 - a13 * c1) * r,
         (a10 * c4 - a11 * c2 + a13 * c0) * r, (-a10 * c3 + a11 * c1 - a12 * c0) * r,
@@ -331,7 +321,7 @@ def _inverse_transposed(
         (a30 * s4 - a31 * s2 + a33 * s0) * r, (-a30 * s3 + a31 * s1 - a32 * s0) * r,
         (-a21 * s5 + a22 * s4 - a23 * s3) * r, (a20 * s5 - a22 * s2 + a23 * s1) * r,
         (-a20 * s4 + a21 * s2 - a23 * s0) * r, (a20 * s3 - a21 * s1 + a22 * s0) * r,
-    ), abs(det) / norms
+    ), det
 
 
 @kernel
@@ -373,7 +363,7 @@ class Par4Kernel(NamedTuple):
 
 
 # Rows of the scratch buffer used by the Par4 hooks: J_X (row-major, 16 rows),
-# J_q, tau_act, tau_gravity (4 each), the J_X condition measure, and for the
+# J_q, tau_act, tau_gravity (4 each), the J_X regularity margin, and for the
 # joint-space hook and the inertia cos q, sin q and a 4-vector (the closure
 # residuals, then right-hand sides of Eqs. 7 and 10); 41 of WORK_ROWS = 48.
 _JX, _JQ, _TACT, _TGRAV, _COND, _CQ, _SQ, _RES = 0, 16, 20, 24, 28, 29, 33, 37
@@ -432,13 +422,25 @@ def _leg_stage(k, i, t, qi, cq, qdi, qddi, jq, rlx, rly, rlz, j3, work, out):
 
 
 @kernel
-def _jx_inverse_transposed(work, t):
-    """J_X^-T (row-major 16-tuple) and its condition measure from the J_X rows in ``work``."""
-    return _inverse_transposed(
+def _jx_inverse_transposed(work, t, tol):
+    """J_X^-T (row-major 16-tuple) from the J_X rows in ``work``, and the regularity margin
+    det(J_X)^2 - tol^2 prod_c |column c|^2.
+
+    The margin is >= 0 exactly where the condition measure |det J_X| / prod(column norms) (1
+    for orthogonal columns, 0 when singular, invariant to the units of each operational
+    coordinate) is >= tol.  Squared, the test needs no square root and no division
+    (docs/model-notes.md, Par4 section 2); the margin is NaN where J_X is.
+    """
+    inv, det = _inverse_transposed(
         work[0, t], work[1, t], work[2, t], work[3, t], work[4, t], work[5, t],
         work[6, t], work[7, t], work[8, t], work[9, t], work[10, t], work[11, t],
         work[12, t], work[13, t], work[14, t], work[15, t],
     )  # fmt: skip
+    norms = 1.0
+    for c in range(4):
+        col = work[c, t] * work[c, t] + work[4 + c, t] * work[4 + c, t]
+        norms *= col + work[8 + c, t] * work[8 + c, t] + work[12 + c, t] * work[12 + c, t]
+    return inv, det * det - tol * tol * norms
 
 
 @kernel
@@ -466,20 +468,21 @@ def _platform_stage(k, t, inv, xdd, ydd, zdd, vdd, work, out):
 def _actuation_regular(k, work, n):
     """No serial singularity and every leg in reach: |J_q,ii| >= tol r_u r_l at all samples."""
     limit = k.tol * k.r_u * k.r_l
+    bad = 0  # counted, not returned at the first: a count vectorises, an early exit does not
     for i in range(4):
         for t in range(n):
-            if not abs(work[_JQ + i, t]) >= limit:  # also catches NaN (out of reach)
-                return False
-    return True
+            bad += not abs(work[_JQ + i, t]) >= limit  # also counts NaN (out of reach)
+    return bad == 0
 
 
 @kernel
 def _platform_regular(k, work, n):
-    """No parallel singularity: |det J_X| / prod(column norms) >= tol at all samples."""
+    """No parallel singularity: |det J_X| / prod(column norms) >= tol at all samples (the margin
+    of :func:`_jx_inverse_transposed` >= 0)."""
+    bad = 0
     for t in range(n):
-        if not work[_COND, t] >= k.tol:  # also catches NaN
-            return False
-    return True
+        bad += not work[_COND, t] >= 0.0  # also counts NaN
+    return bad == 0
 
 
 # --------------------------------------------------------------------------
@@ -522,8 +525,8 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
             for t in range(n):
                 out[0, i, t] = np.arctan2(work[_SQ + i, t], work[_CQ + i, t])
     for t in range(n):
-        inv, cond = _jx_inverse_transposed(work, t)
-        work[_COND, t] = cond
+        inv, margin = _jx_inverse_transposed(work, t, k.tol)
+        work[_COND, t] = margin
         _platform_stage(k, t, inv, pdd[0, t], pdd[1, t], pdd[2, t], vtdd, work, out)
     return _platform_regular(k, work, n)
 
@@ -561,7 +564,7 @@ def _forward_kinematics_sample(k, t, x, y, z, vt, work):
     length h/8); converged once that is at most FK_TOL, or at most FK_FLOOR
     and no longer halving (the round-off floor of an ill-conditioned J_X).
 
-    Returns (converged, x, y, z, vt, J_X^-T, cond).  On return ``work`` holds
+    Returns (converged, x, y, z, vt, J_X^-T, regularity margin of J_X).  On return ``work`` holds
     J_X and J_q (Eqs. 8-9) of the last iterate, a converged step from the
     solution.
     """
@@ -575,7 +578,7 @@ def _forward_kinematics_sample(k, t, x, y, z, vt, work):
             work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = rlz, j3
             work[_JQ + i, t] = jq
             work[_RES + i, t] = rlx * rlx + rly * rly + rlz * rlz - k.r_l * k.r_l
-        inv, cond = _jx_inverse_transposed(work, t)
+        inv, margin = _jx_inverse_transposed(work, t, k.tol)
         ex, ey, ez, ev = _jx_solve(inv, work, _RES, t)
         dx, dy, dzz, dv = -0.5 * ex, -0.5 * ey, -0.5 * ez, -0.5 * ev
         shift = max(max(abs(dx), abs(dy)), abs(dzz))
@@ -590,7 +593,7 @@ def _forward_kinematics_sample(k, t, x, y, z, vt, work):
         # this robot needs (diverging, NaN out of reach, or singular); the one
         # exit keeps ``inv`` defined
         if converged or it == FK_ITERATIONS - 1 or not step < 10.0:
-            return converged, x, y, z, vt, inv, cond
+            return converged, x, y, z, vt, inv, margin
     raise AssertionError("unreachable")
 
 
@@ -749,14 +752,14 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     x, y, z, vt = _forward_kinematics_cold(k, work)
     ex, ey, ez, ev = 0.0, 0.0, 0.0, 0.0  # last change of the pose: linear predictor
     for t in range(n):
-        ok, xn, yn, zn, vn, inv, cond = _forward_kinematics_sample(
+        ok, xn, yn, zn, vn, inv, margin = _forward_kinematics_sample(
             k, t, x + ex, y + ey, z + ez, vt + ev, work
         )
         if not ok:
             return False
         ex, ey, ez, ev = _pose_change(t, x, y, z, vt, xn, yn, zn, vn, ex, ey, ez, ev)
         x, y, z, vt = xn, yn, zn, vn
-        work[_COND, t] = cond
+        work[_COND, t] = margin
         pos[0, t], pos[1, t], pos[2, t] = x, y, z
         # Eq. 7: J_X Xd = J_q qd
         for i in range(4):
@@ -839,7 +842,7 @@ def par4_task_inertia(k, p, q, have_q, work, G):
             gxy += ax * ay
             gyy += ay * ay
         G[0, t], G[1, t], G[2, t] = k.I_eq * gxx + m, k.I_eq * gxy, k.I_eq * gyy + m
-        work[_COND, t] = _jx_inverse_transposed(work, t)[1]
+        work[_COND, t] = _jx_inverse_transposed(work, t, k.tol)[1]
     return _actuation_regular(k, work, n) and _platform_regular(k, work, n)
 
 
