@@ -363,10 +363,10 @@ class Par4Kernel(NamedTuple):
 
 
 # Rows of the scratch buffer used by the Par4 hooks: J_X (row-major, 16 rows),
-# J_q, tau_act, tau_gravity (4 each), the J_X regularity margin, and for the
-# joint-space hook and the inertia cos q, sin q and a 4-vector (the closure
-# residuals, then right-hand sides of Eqs. 7 and 10); 41 of WORK_ROWS = 48.
-_JX, _JQ, _TACT, _TGRAV, _COND, _CQ, _SQ, _RES = 0, 16, 20, 24, 28, 29, 33, 37
+# J_q (4), the J_X regularity margin, and for the joint-space hook and the
+# inertia cos q, sin q and a 4-vector (the closure residuals, then right-hand
+# sides of Eqs. 7 and 10); 33 of WORK_ROWS = 48.
+_JX, _JQ, _COND, _CQ, _SQ, _RES = 0, 16, 20, 21, 25, 29
 
 #: Newton forward kinematics: largest step [m] taken as converged, and at
 #: the round-off floor, the iteration cap per sample, and the longest step
@@ -408,17 +408,19 @@ def leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4):
 
 
 @kernel
-def _leg_stage(k, i, t, qi, cq, qdi, qddi, jq, rlx, rly, rlz, j3, work, out):
+def _leg_stage(k, i, t, cq, qdi, qddi, jq, rlx, rly, rlz, j3, work, out):
     """Eq. 11 for leg i at sample t, and the leg's share of the scratch buffer.
 
-    Writes q, qd, qdd and tau_friction to ``out`` and J_X row i, J_q,ii,
-    tau_act and its gravity part to ``work`` for :func:`_platform_stage`.
+    Writes qd, qdd, tau_act (row 3, which :func:`_platform_stage` completes to tau), its
+    gravity part (row 4, likewise) and tau_friction to ``out``, and J_X row i and J_q,ii to
+    ``work``.  Nothing more: every row a hook's loop over samples writes costs time (the
+    Par4 map, 2026-12-16: two rows of cos q, sin q fewer, 8 % less; docs/model-notes.md).
     """
     ta, tg, tf = actuator_torque(cq, qdi, qddi, k.I_eq, k.m_eq, k.g, k.f_s, k.f_v, k.gravity_sign)
     work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = rlx, rly
     work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = rlz, j3
-    work[_JQ + i, t], work[_TACT + i, t], work[_TGRAV + i, t] = jq, ta, tg
-    out[0, i, t], out[1, i, t], out[2, i, t], out[5, i, t] = qi, qdi, qddi, tf
+    work[_JQ + i, t] = jq
+    out[1, i, t], out[2, i, t], out[3, i, t], out[4, i, t], out[5, i, t] = qdi, qddi, ta, tg, tf
 
 
 @kernel
@@ -448,8 +450,8 @@ def _platform_stage(k, t, inv, xdd, ydd, zdd, vdd, work, out):
     """Eqs. 13-15 at sample t: tau and tau_gravity of every leg (``out`` rows 3, 4).
 
     ``inv`` is J_X^-T (row-major 16-tuple) at this sample, ``xdd .. vdd`` the
-    operational acceleration [m/s^2, rad/s^2]; J_q and tau_act come from
-    ``work`` (written by :func:`_leg_stage`).
+    operational acceleration [m/s^2, rad/s^2]; J_q comes from ``work``, tau_act and its
+    gravity part from ``out`` rows 3, 4 (written by :func:`_leg_stage`), which it completes.
     """
     (fi0, fi1, fi2, fi3), (fg0, fg1, fg2, fg3) = platform_force(
         xdd, ydd, zdd, vdd, k.m_inertia, k.m_weight, 0.0, k.g
@@ -460,8 +462,8 @@ def _platform_stage(k, t, inv, xdd, ydd, zdd, vdd, work, out):
     for i in range(4):
         row = (inv[4 * i], inv[4 * i + 1], inv[4 * i + 2], inv[4 * i + 3])
         jqi = work[_JQ + i, t]
-        out[3, i, t] = total_torque(work[_TACT + i, t], jqi, row, f0, f1, f2, f3)
-        out[4, i, t] = total_torque(work[_TGRAV + i, t], jqi, row, g0, g1, g2, g3)
+        out[3, i, t] = total_torque(out[3, i, t], jqi, row, f0, f1, f2, f3)
+        out[4, i, t] = total_torque(out[4, i, t], jqi, row, g0, g1, g2, g3)
 
 
 @kernel
@@ -495,11 +497,11 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
     """Inverse kinematics and dynamics (Eqs. 4-15) along one trajectory, vartheta = 0.
 
     p, pd, pdd : (3, n) [m, m/s, m/s^2]; writes ``out`` (6, 4, n) (rows q, qd,
-    qdd, tau, tau_gravity, tau_friction) and returns False where any sample is
+    qdd, tau, tau_gravity, tau_friction; q only when ``full``) and returns False where any sample is
     out of reach or singular.  The loops over samples hold no branches or
     library calls, so the compiler vectorises them; the feasibility checks
-    run afterwards, and the joint angles (arctan2 of cos q, sin q, kept in
-    ``work``) only when ``full``.
+    run afterwards, and the joint angles (row 0 of ``out``, Eq. 6 with its
+    arctan) only when ``full``.
     """
     n = p.shape[1]
     c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
@@ -509,21 +511,22 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
             xd, yd, zd = pd[0, t], pd[1, t], pd[2, t]
             M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
             I, L, K = ik_coefficients(M, N, dz, sx, sy, k.r_u, k.r_l)
-            qi, cq, sq = joint_angle(I, L, K, k.printed_arcsin, False)
+            _, cq, sq = joint_angle(I, L, K, k.printed_arcsin, False)
             jqi, rlx, rly, rlz, j3 = leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4)
             qdi = joint_velocity(jqi, rlx, rly, rlz, j3, xd, yd, zd, vtd)
             qddi = joint_acceleration(
                 jqi, rlx, rly, rlz, j3, cq, sq, qdi, sx, sy, k.r_u, k.h, c4, s4,
                 xd, yd, zd, vtd, pdd[0, t], pdd[1, t], pdd[2, t], vtdd,
             )  # fmt: skip
-            _leg_stage(k, i, t, qi, cq, qdi, qddi, jqi, rlx, rly, rlz, j3, work, out)
-            work[_CQ + i, t], work[_SQ + i, t] = cq, sq
+            _leg_stage(k, i, t, cq, qdi, qddi, jqi, rlx, rly, rlz, j3, work, out)
     if not _actuation_regular(k, work, n):
         return False
-    if full:  # a loop of its own: arctan2 is a library call that would keep the loop above scalar
+    if full:  # a loop of its own: arctan is a library call that would keep the loop above scalar
         for i in range(4):
             for t in range(n):
-                out[0, i, t] = np.arctan2(work[_SQ + i, t], work[_CQ + i, t])
+                M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
+                I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], k.r_u, k.r_l)
+                out[0, i, t] = joint_angle(I, L, K, k.printed_arcsin, True)[0]
     for t in range(n):
         inv, margin = _jx_inverse_transposed(work, t, k.tol)
         work[_COND, t] = margin
@@ -777,8 +780,9 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
             work[_RES + i, t] = work[_JQ + i, t] * (qdd[i, t] - a0)
         xdd, ydd, zdd, vdd = _jx_solve(inv, work, _RES, t)
         for i in range(4):
+            out[0, i, t] = q[i, t]
             _leg_stage(
-                k, i, t, q[i, t], work[_CQ + i, t], qd[i, t], qdd[i, t], work[_JQ + i, t],
+                k, i, t, work[_CQ + i, t], qd[i, t], qdd[i, t], work[_JQ + i, t],
                 work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t], work[_JX + 4 * i + 2, t],
                 work[_JX + 4 * i + 3, t], work, out,
             )  # fmt: skip
