@@ -123,7 +123,7 @@ def main() -> None:
     for row, h in enumerate(("q", "qd", "qdd", "tau")):
         b[row] = one.history[h][0].T
     res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
-    parts["energy alone"] = lambda: energy(b, w, np.zeros(n), dr, res, np.zeros((3, n)))
+    parts["energy alone"] = lambda: energy(b, w, np.zeros(n), dr, res, np.zeros((1, n)))
     x = 1.0 + np.random.default_rng(0).random((4, n))
     parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((9, n)), g.size)
     print(f"par4 case1 operational, parts ({g.size} placements x {n} samples):")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from taskenergy.motion import MotionLaw
 from taskenergy.pipeline import run_pipeline
 from taskenergy.sweep import energy_map, simulate
 from taskenergy.tasks import SegmentTask, segment_endpoints
@@ -133,3 +134,42 @@ def test_energy_integral_converges_as_h_squared(robot_name):
     err = {n: np.abs(E[n] - E[12801]) for n in (101, 201, 401)}
     ratios = np.concatenate([(err[101] / err[201]).ravel(), (err[201] / err[401]).ravel()])
     assert 3.3 < np.nanmedian(ratios) < 4.7, np.nanmedian(ratios)
+
+
+@pytest.mark.parametrize("robot_name", ["par4", "scara"])
+def test_peaks_are_the_largest_magnitudes(robot_factory, robot_name):
+    """peak_torque and peak_current are max |tau| and max |i| over the samples of the move, the
+    rest end points taken an instant inside the motion (here extrapolated linearly from the
+    next two samples), negative values by their magnitude: a SCARA quill holds against gravity."""
+    robot = robot_factory(robot_name)()
+    law = MotionLaw(kind="poly3", T=0.8) if robot_name == "scara" else MotionLaw(T=0.15)
+    task = SegmentTask(L=0.2, law=law, n_samples=151)
+    where = dict(d=0.4, phi=0.0, theta=1.0, z=-0.1) if robot_name == "scara" else PLACEMENTS[2]
+    res = run_pipeline(robot, task, *(np.atleast_1d(where[k]) for k in ("d", "phi", "theta", "z")), history=True)
+    for name, peak in (("tau", res.energy.peak_torque[0]), ("current", res.energy.peak_current[0])):
+        x = res.history[name][0].copy()
+        x[0], x[-1] = 2 * x[1] - x[2], 2 * x[-2] - x[-3]
+        at_peak = np.take_along_axis(x, np.abs(x).argmax(axis=0)[None], axis=0)
+        assert (at_peak < 0).any()  # the largest magnitude of some joint is a negative value
+        np.testing.assert_allclose(peak, np.abs(x).max(axis=0), rtol=1e-3)
+        assert np.all(peak >= np.abs(x[1:-1]).max(axis=0))
+
+
+def test_peak_by_bits_orders_magnitudes():
+    """The integer maximum of :func:`magnitude_bits` is max |x|, signed zeros, inf and NaN
+    included (a NaN wins, as in np.max), and :func:`bits_value` gives the value back."""
+    from numba import njit
+
+    from taskenergy.pipeline import bits_value, magnitude_bits
+
+    @njit
+    def peak(x):
+        top = 0
+        for v in x:
+            top = max(top, magnitude_bits(v))
+        return bits_value(top)
+
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal(1000) * 10.0 ** rng.integers(-300, 300, 1000)
+    for row in (x, -np.abs(x), np.array([-0.0, 0.0]), np.array([3.0, -np.inf, 1.0]), np.append(x, np.nan)):
+        assert np.array_equal(peak(row), np.max(np.abs(row)), equal_nan=True)

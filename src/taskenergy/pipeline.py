@@ -23,7 +23,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from llvmlite import ir
 from numba import typeof, types
+from numba.extending import intrinsic
 
 from ._jit import entry, kernel, prebuild, routine
 from .drives import SPEED_AT_REST
@@ -48,23 +50,36 @@ def _mark_infeasible(res, hist, pos, a):
         pos[a] = np.nan
 
 
-@kernel
-def peak(x):
-    """max(x) of a non-negative row (n,), 0 if empty.
+@intrinsic
+def magnitude_bits(typingctx, x):
+    """|x| of a float64 as the int64 of its IEEE 754 bits, whose order is that of the magnitudes.
 
-    Four independent running maxima: LLVM does not vectorise a float max
-    reduction, and one running maximum is a chain of dependent compares.
+    With the sign bit clear the bits read as an integer grow with the value (the exponent above
+    the mantissa), and a NaN sorts above +inf.  So the peak |x| of a row is an integer maximum,
+    which LLVM vectorises inside the loop that computes x; a float maximum it vectorises only
+    without NaN (``nnan``, which the kernels must not assume), and kept in a row of its own it
+    costs the stores and a scalar pass (SCARA maps 10-12 % of their time, 2026-12-16).
     """
-    m0 = m1 = m2 = m3 = 0.0
-    n = x.shape[0]
-    k = 0
-    while k + 4 <= n:
-        m0, m1, m2, m3 = max(m0, x[k]), max(m1, x[k + 1]), max(m2, x[k + 2]), max(m3, x[k + 3])
-        k += 4
-    while k < n:
-        m0 = max(m0, x[k])
-        k += 1
-    return max(max(m0, m1), max(m2, m3))
+    if x != types.float64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        bits = builder.bitcast(args[0], ir.IntType(64))
+        return builder.and_(bits, ir.Constant(ir.IntType(64), (1 << 63) - 1))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def bits_value(typingctx, bits):
+    """The float64 whose IEEE 754 bits are the int64 ``bits``: the inverse of :func:`magnitude_bits`."""
+    if bits != types.int64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
 
 
 @kernel
@@ -120,17 +135,17 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus, parts,
     peak_tau, peak_i, tau_sq, coarse) result rows to fill, parts (n, 7) the breakdown
     terms (or (n, 0): none computed), coarse (n, 4) the sums
-    of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (3, n) for the
-    summed power of all drives, |tau| and |i|.  Joint by joint along the
-    samples, the sums in registers and the peaks taken afterwards, so that
-    the loop over samples vectorises; the end samples at rest enter with their
+    of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (1, n) for the
+    summed power of all drives.  Joint by joint along the samples, the sums and the peaks
+    (as integers, :func:`magnitude_bits`) in registers, so that the loop over samples
+    vectorises; the end samples at rest enter with their
     one-sided limits (:func:`_limit_at_rest`), also in the peaks (the torque and
     current an instant after the start and before the stop).
     """
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, coarse = res
     n_j, n_t = b.shape[1], b.shape[2]
-    bus, abs_tau, abs_i = scratch[0, :n_t], scratch[1, :n_t], scratch[2, :n_t]
+    bus = scratch[0, :n_t]
     breakdown = parts.shape[1] > 0
     ec2 = er2 = 0.0
     for m in range(parts.shape[1]):
@@ -138,6 +153,7 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     bus[:] = 0.0
     for j in range(n_j):
         ec = er = ee = sq = 0.0
+        top_tau = top_i = 0  # the peaks' bits
         # constants in locals: loop-invariant for the compiler (no aliasing with scratch)
         c = (K_r[j], eta_r[j], gear_printed[j], I_m[j], f_v[j], f_s[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j])
         # the end samples at rest enter with their one-sided limits (qd, tau, tau_friction)
@@ -160,8 +176,8 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
             er2 += w2[k] * P_r
             bus[k] += P
             sq += wk * rigid_sq
-            abs_tau[k] = abs(b[3, j, k])
-            abs_i[k] = abs(i)
+            top_tau = max(top_tau, magnitude_bits(b[3, j, k]))
+            top_i = max(top_i, magnitude_bits(i))
         if breakdown:  # a loop of its own: 7 more sums in the loop above slowed a SCARA map by 12 %
             s0 = s1 = s2 = s3 = s4 = s5 = s6 = 0.0  # copper .. emf, in registers (not parts[a, m])
             for k in range(n_t):
@@ -190,8 +206,8 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
         E_r[a, j] = er
         E_e[a, j] = ee
         tau_sq[a, j] = sq
-        peak_tau[a, j] = peak(abs_tau)
-        peak_i[a, j] = peak(abs_i)
+        peak_tau[a, j] = bits_value(top_tau)
+        peak_i[a, j] = bits_value(top_i)
     bus_c = bus_r = bus_c2 = bus_r2 = 0.0
     for k in range(n_t):
         bus_c += w[k] * max(bus[k], 0.0)
@@ -255,7 +271,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
-    scratch = np.zeros((3, n_t))
+    scratch = np.zeros((1, n_t))
     for a in range(n_p):
         operational_line(A, B, s, sd, sdd, a, path)
         ok[a] = operational_trajectory(robot, path[0], path[1], path[2], work, b, store)
@@ -297,7 +313,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, n_j, n_t))  # q, qd, qdd
     b = np.zeros((6, n_j, n_t))
-    scratch = np.zeros((3, n_t))
+    scratch = np.zeros((1, n_t))
     p = np.zeros((3, n_t))
     for a in range(n_p):
         good = joint_line(qA, qB, s, sd, sdd, a, path)
@@ -314,7 +330,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
 def _prebuild_routines(w, w2, dr, res, hist, pos) -> None:
     """Start compiling the per-trajectory routines that both fused kernels call, with the types
     the kernels give them, while the kernel itself compiles (:func:`~taskenergy._jit.prebuild`;
-    a first run only).  b (6, n_joints, n) and scratch (3, n) are the kernels' own C arrays."""
+    a first run only).  b (6, n_joints, n) and scratch (1, n) are the kernels' own C arrays."""
     b, scratch, a = types.float64[:, :, ::1], types.float64[:, ::1], types.intp
     w, w2, dr, res, hist, pos = (typeof(v) for v in (w, w2, dr, res, hist, pos))
     prebuild(_trajectory_energy, (b, w, w2, dr, res, scratch, a))
