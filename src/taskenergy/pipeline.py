@@ -288,8 +288,9 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
 def joint_line(qA, qB, s, sd, sdd, a, path):
     """Straight joint-space path of placement ``a`` from qA[a] to qB[a] (n, n_joints) along the law s(t).
 
-    Writes path (r, n_joints, n_t), the rows it has of q, qd, qdd (r = 3 for the dynamics, 2 for
-    the TEI, which needs no qdd).  False when an end point is unreachable (NaN).
+    Writes q, qd, qdd into the first rows of path (r, n_joints, n_t), as many as it has: r = 6
+    for the dynamics (the hook's output, rows 0-2 the path, :func:`joint_trajectory`), 2 for the
+    TEI, which needs no qdd.  False when an end point is unreachable (NaN).
     """
     good = True
     rates = path.shape[0]
@@ -311,13 +312,12 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
     n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
-    path = np.zeros((3, n_j, n_t))  # q, qd, qdd
-    b = np.zeros((6, n_j, n_t))
+    b = np.zeros((6, n_j, n_t))  # q, qd, qdd (the path), tau, tau_gravity, tau_friction
     scratch = np.zeros((1, n_t))
     p = np.zeros((3, n_t))
     for a in range(n_p):
-        good = joint_line(qA, qB, s, sd, sdd, a, path)
-        ok[a] = good and joint_trajectory(robot, path[0], path[1], path[2], work, b, p, store)
+        good = joint_line(qA, qB, s, sd, sdd, a, b)
+        ok[a] = good and joint_trajectory(robot, b[0], b[1], b[2], work, b, p, store)
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue

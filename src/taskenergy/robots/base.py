@@ -205,11 +205,13 @@ def joint_trajectory(robot, q, qd, qdd, work, out, pos, full):
     Parameters
     ----------
     robot : the robot's kernel NamedTuple.
-    q, qd, qdd : float arrays (n_joints, n_samples) [rad or m, /s, /s^2].
+    q, qd, qdd : float arrays (n_joints, n_samples) [rad or m, /s, /s^2]: rows 0-2 of ``out``
+        (``out[0]``, ``out[1]``, ``out[2]``), where the caller puts the path.
     work : float array (WORK_ROWS, n_samples), scratch.
-    out : float array (6, n_joints, n_samples), written as in
-        :func:`operational_trajectory` (rows 0-2 are copies of q, qd, qdd;
-        row 0 may be skipped when ``full`` is False).
+    out : float array (6, n_joints, n_samples): rows 0-2 the path, left as they are (a hook
+        may store the values it read back, nothing else); rows 3-5 written as in
+        :func:`operational_trajectory`.  The path in place saves the hook copying six rows
+        (a SCARA joint-space map 10 % of its time, 2026-12-16).
     pos : float array (3, n_samples), written: the end-effector position [m]
         (the robot may skip it when ``full`` is False).
     full : bool, as in :func:`operational_trajectory`.
@@ -363,11 +365,12 @@ def _batch_operational(robot, p, pd, pdd, out, ok):
 
 @entry
 @kernel
-def _batch_joint(robot, q, qd, qdd, out, pos, ok):
-    n_p, _, n_t = q.shape
+def _batch_joint(robot, out, pos, ok):
+    n_p, n_t = out.shape[0], out.shape[3]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     for a in range(n_p):
-        ok[a] = joint_trajectory(robot, q[a], qd[a], qdd[a], work, out[a], pos[a], True)
+        path = out[a]
+        ok[a] = joint_trajectory(robot, path[0], path[1], path[2], work, path, pos[a], True)
         if not ok[a]:
             out[a] = np.nan
             pos[a] = np.nan
@@ -501,12 +504,13 @@ class RobotModel(ABC):
         q, qd, qdd : array, shape (n_placements, n_samples, n_joints).
         Returns the JointTrajectory and the end-effector positions (n, n_samples, 3) [m].
         """
-        q, qd, qdd = (np.ascontiguousarray(np.swapaxes(a, 1, 2), dtype=float) for a in (q, qd, qdd))
-        n, _, n_t = q.shape
+        n, n_t = np.shape(q)[:2]
         out = np.empty((n, 6, self.n_joints, n_t))
+        for row, a in enumerate((q, qd, qdd)):  # the path in rows 0-2 (joint_trajectory)
+            out[:, row] = np.swapaxes(a, 1, 2)
         pos = np.empty((n, 3, n_t))
         ok = np.zeros(n, dtype=np.bool_)
-        _batch_joint(self.kernel_params(), q, qd, qdd, out, pos, ok)
+        _batch_joint(self.kernel_params(), out, pos, ok)
         joint = JointTrajectory(*(out[:, m].transpose(0, 2, 1) for m in range(6)), feasible=ok)
         return joint, pos.transpose(0, 2, 1)
 

@@ -742,8 +742,9 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     the actual vartheta, its rate and acceleration (the fourth joint moves
     the end-effector rotation in joint-space planning).
 
-    Writes ``pos`` (3, n) = (x, y, z) [m] and ``out`` (6, 4, n) (rows q, qd,
-    qdd copied, tau, tau_gravity, tau_friction; all rows whatever ``full``).
+    q, qd, qdd are rows 0-2 of ``out`` (6, 4, n) (:func:`~taskenergy.robots.base.joint_trajectory`).
+    Writes ``pos`` (3, n) = (x, y, z) [m] and rows 3-5 of ``out`` (tau, tau_gravity,
+    tau_friction) whatever ``full``.
     Returns False where Newton does not converge (out of reach) or J_q, J_X
     is singular (the tolerances of :func:`par4_trajectory`).
 
@@ -780,7 +781,6 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
             work[_RES + i, t] = work[_JQ + i, t] * (qdd[i, t] - a0)
         xdd, ydd, zdd, vdd = _jx_solve(inv, work, _RES, t)
         for i in range(4):
-            out[0, i, t] = q[i, t]
             _leg_stage(
                 k, i, t, work[_CQ + i, t], qd[i, t], qdd[i, t], work[_JQ + i, t],
                 work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t], work[_JX + 4 * i + 2, t],

@@ -515,14 +515,11 @@ def scara_operational(k, p, pd, pdd, work, out, full):
 def scara_joint(k, q, qd, qdd, work, out, pos, full):
     """Inverse dynamics (Eqs. 14-17) along one joint trajectory and the tool path (Fig. 4).
 
-    q, qd, qdd : (3, n); writes ``out`` (6, 3, n) (row 0 only when
-    ``full``), and ``pos`` (3, n) [m] only when ``full``.  Returns False, before any dynamics, when any sample
+    q, qd, qdd : (3, n), rows 0-2 of ``out`` (6, 3, n) (:func:`~taskenergy.robots.base.joint_trajectory`);
+    writes rows 3-5, and ``pos`` (3, n) [m] only when ``full``.  Returns False, before any dynamics, when any sample
     breaks |theta_2| <= q2_max or the stroke (:func:`path_within_joint_limits`).
     sin and cos of the joint angles come from the polynomial :func:`~taskenergy.sincos.sincos`,
-    so that the loops have no library call (and vectorise).  The copies of qd and qdd into
-    ``out`` take a loop of their own: their 6 more rows in the dynamics loop made LLVM's
-    runtime alias checks so costly that it entered the vector loop only from 101 samples on
-    (the hook over a 100 x 100 map at 96 samples: 11.3 ms scalar, 4.9 ms so; at 200: 9.4, 8.3 ms).
+    so that the loops have no library call (and vectorise).
     """
     if not path_within_joint_limits(k, q):
         return False
@@ -531,13 +528,7 @@ def scara_joint(k, q, qd, qdd, work, out, pos, full):
         tau, tg, tf = joint_torques(k, c2, s2, qd[0, t], qd[1, t], qd[2, t], qdd[0, t], qdd[1, t], qdd[2, t])
         for j in range(3):
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
-    for j in range(3):  # a loop of its own: see the docstring
-        for t in range(q.shape[1]):
-            out[1, j, t], out[2, j, t] = qd[j, t], qdd[j, t]
-    if full:  # row 0 (a copy of q) and the tool path only for histories
-        for t in range(q.shape[1]):
-            for j in range(3):
-                out[0, j, t] = q[j, t]
+    if full:  # the tool path only for histories
         forward_kinematics_path(k, q, pos)
     return True
 

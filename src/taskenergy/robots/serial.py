@@ -570,7 +570,8 @@ def _operational_path(k, p, pd, pdd, out, s, v, a):
 
 @routine
 def serial_joint(k, q, qd, qdd, work, out, pos, full):
-    """RNEA along one joint path q, qd, qdd (n, n_t); the tool path into ``pos`` (3, n_t) when ``full``.
+    """RNEA along one joint path q, qd, qdd (n, n_t), rows 0-2 of ``out``; the tool path into
+    ``pos`` (3, n_t) when ``full``.
 
     Returns False where a sample leaves the joint position or speed limits.
     """
