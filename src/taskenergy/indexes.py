@@ -51,6 +51,13 @@ def lei_ellipse(a, b, phi, theta):
 
 
 @kernel
+def _lei(m, square):
+    """The LEI [sqrt(kg)] from its square m = u^T G u [kg] (SCARA paper, Eq. 6), or m itself if
+    ``square`` (the "square" reading, :data:`LeiForm`)."""
+    return m if square else np.sqrt(m)
+
+
+@kernel
 def _tei_mean(m, w, square):
     """Time mean of the LEI along one path: SCARA paper, Eq. 7 (trapezoidal rule).
 
@@ -58,7 +65,7 @@ def _tei_mean(m, w, square):
     """
     acc = 0.0
     for k in range(w.shape[0]):
-        acc += w[k] * (m[k] if square else np.sqrt(m[k]))
+        acc += w[k] * _lei(m[k], square)
     return acc / w.sum()
 
 
@@ -73,7 +80,7 @@ def _tei_operational(robot, A, B, s, w, square, Q, tei, ok):
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     G = np.zeros((3, n_t))
     P = np.zeros((3, n_t))
-    m = np.zeros(n_t)
+    duration = w.sum()
     for a in range(n_p):
         dx, dy, dz = B[a, 0] - A[a, 0], B[a, 1] - A[a, 1], B[a, 2] - A[a, 2]
         norm = np.sqrt(dx * dx + dy * dy)
@@ -81,10 +88,10 @@ def _tei_operational(robot, A, B, s, w, square, Q, tei, ok):
         for k in range(n_t):
             P[0, k], P[1, k], P[2, k] = A[a, 0] + s[k] * dx, A[a, 1] + s[k] * dy, A[a, 2] + s[k] * dz
         ok[a] = norm > 0.0 and task_inertia(robot, P, Q, False, work, G)
-        if ok[a]:
-            for k in range(n_t):
-                m[k] = lei_square(G[0, k], G[1, k], G[2, k], ux, uy)
-        tei[a] = _tei_mean(m, w, square) if ok[a] else np.nan
+        acc = 0.0  # Eq. 7 in the loop of Eq. 6: a row of u^T G u to sum afterwards costs its stores
+        for k in range(n_t if ok[a] else 0):
+            acc += w[k] * _lei(lei_square(G[0, k], G[1, k], G[2, k], ux, uy), square)
+        tei[a] = acc / duration if ok[a] else np.nan
 
 
 @entry
