@@ -13,7 +13,9 @@ from taskenergy.sweep import energy_map
 
 
 @pytest.fixture
-def threads():
+def threads(monkeypatch):
+    """set_threads, with blocks as small as MIN_BLOCK placements: the maps here are split."""
+    monkeypatch.setattr(parallel, "MIN_BLOCK_SAMPLES", 1)
     yield parallel.set_threads
     parallel.set_threads(None)
 

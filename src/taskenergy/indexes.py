@@ -145,5 +145,5 @@ def trajectory_energy_index(
         def block(rows: slice) -> None:  # the end points' inverse kinematics in the block's thread
             _tei_joint(k, *joint_endpoints(robot, A[rows], B[rows]), s, sd, sdd, w, square, tei[rows], ok[rows])
 
-    for_blocks(n, block)
+    for_blocks(n, block, s.size)
     return tei, ok

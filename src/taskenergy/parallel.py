@@ -18,6 +18,11 @@ from .errors import InputError
 
 #: Fewest placements worth a thread of their own (below, one call does it all).
 MIN_BLOCK = 8
+#: Fewest trajectory samples (placements x time samples) worth a block of their own.  A block
+#: costs ~0.1 ms of Python under the GIL and the wake of a thread: the refinement passes of a
+#: SCARA map with ``rtol=1e-3`` (111 x 381 and 28 x 761 samples) took 0.73-0.93 and 0.64 ms on 2
+#: threads against 0.59 and 0.51 ms on one; 575 x 191 took the same on either (2026-12-16).
+MIN_BLOCK_SAMPLES = 2**16
 #: Blocks per thread of a batch: see :func:`for_blocks`.  Each block pays ~0.1 ms of Python under
 #: the GIL (slices, typing the call, the end points' IK); with 8, a 10,000-placement SCARA TEI map
 #: on 2 threads took 6.3-7.6 ms, with 4 4.9-5.9 ms, its energy maps 3-12 % less, a Par4 map 3 % more
@@ -49,19 +54,22 @@ def set_threads(n: int | None) -> None:
     _state["threads"] = n or 0
 
 
-def for_blocks(n: int, run: Callable[[slice], None]) -> None:
-    """Call ``run(rows)`` for contiguous row blocks covering range(n), in parallel.
+def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:
+    """Call ``run(rows)`` for contiguous row blocks covering range(n), in parallel; each row is
+    one trajectory of ``samples`` time samples.
 
     With k threads the rows are cut into up to BLOCKS_PER_THREAD x k blocks, which the threads
     take in turn as they finish: the cost of a placement varies (an unreachable one costs
     almost nothing), and with one block per thread the thread with the reachable half of a
-    map worked while the other waited.
+    map worked while the other waited.  A block holds at least MIN_BLOCK rows and
+    MIN_BLOCK_SAMPLES samples; a smaller batch runs in the caller's thread.
     """
-    k = min(threads(), max(1, n // MIN_BLOCK))
+    rows = max(MIN_BLOCK, -(-MIN_BLOCK_SAMPLES // max(samples, 1)))
+    k = min(threads(), max(1, n // rows))
     if k == 1:
         run(slice(0, n))
         return
-    m = min(BLOCKS_PER_THREAD * k, max(1, n // MIN_BLOCK))
+    m = min(BLOCKS_PER_THREAD * k, max(1, n // rows))
     bounds = [n * i // m for i in range(m + 1)]
     pool = _pools.get(k) or _pools.setdefault(k, ThreadPoolExecutor(k, thread_name_prefix="taskenergy"))
     for future in [pool.submit(run, slice(a, b)) for a, b in zip(bounds, bounds[1:])]:

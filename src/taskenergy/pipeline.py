@@ -416,7 +416,7 @@ def run_segment(
         compiled(k, start, end, s, sd, sdd, w, w2, dr, tuple(r[rows] for r in res), ok[rows], hist[rows],
                  pos[rows])  # fmt: skip
 
-    for_blocks(n, block)
+    for_blocks(n, block, t.size)
     energy = EnergyArrays(
         E_c, E_e, E_r, E_bus[:, 0], E_bus[:, 1],
         {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])} if breakdown else {},
