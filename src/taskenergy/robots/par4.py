@@ -492,6 +492,19 @@ def _platform_regular(k, work, n):
 # --------------------------------------------------------------------------
 
 
+@_called
+def _joint_angles(k, p, out):
+    """q_i [rad] along the positions p (3, n) at vartheta = 0 into ``out`` row 0: Eq. 6 with its
+    arctan, for the histories only.  Called, not inlined (like the forward kinematics): inlined
+    into the hook, the first ``taskenergy trajectory`` from an empty cache took 1.12x as long as
+    before (6 runs paired), called 1.02x (12 runs paired, 2026-12-16)."""
+    for i in range(4):
+        for t in range(p.shape[1]):
+            M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], 1.0, 0.0)
+            I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], k.r_u, k.r_l)
+            out[0, i, t] = joint_angle(I, L, K, k.printed_arcsin, True)[0]
+
+
 @kernel
 def par4_trajectory(k, p, pd, pdd, work, out, full):
     """Inverse kinematics and dynamics (Eqs. 4-15) along one trajectory, vartheta = 0.
@@ -522,11 +535,7 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
     if not _actuation_regular(k, work, n):
         return False
     if full:  # a loop of its own: arctan is a library call that would keep the loop above scalar
-        for i in range(4):
-            for t in range(n):
-                M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
-                I, L, K = ik_coefficients(M, N, dz, SX[i], SY[i], k.r_u, k.r_l)
-                out[0, i, t] = joint_angle(I, L, K, k.printed_arcsin, True)[0]
+        _joint_angles(k, p, out)
     for t in range(n):
         inv, margin = _jx_inverse_transposed(work, t, k.tol)
         work[_COND, t] = margin
