@@ -95,6 +95,32 @@ routine = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH)
 uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH, _nrt=False)
 
 
+class _NoAliasCompiler(CompilerBase):
+    """numba's nopython pipeline with every pointer argument marked ``noalias`` (numba's own
+    ``noalias`` flag, which its decorators do not expose)."""
+
+    def define_pipelines(self):
+        self.state.flags.noalias = True
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.finalize()
+        return [pm]
+
+
+#: The policy of a robot hook whose loops over samples are its own (the ``jit_options`` of its
+#: overload): compiled once and called per trajectory, without reference counting (like
+#: ``uncounted``: it allocates nothing), and its array arguments marked ``noalias``, so that LLVM
+#: vectorises them without runtime overlap checks.  The caller's promise: no memory that the hook
+#: writes is reached through two of its arguments (rows of one buffer may be passed apart, as
+#: ``out`` and its rows ``q, qd, qdd`` are, when the hook only reads what they share).  Maps on one
+#: thread, the code before in the same process (2026-12-16): Par4 Case 1 0.85-0.87x the time,
+#: SCARA 0.93-0.95x (docs/model-notes.md, "Runtime alias checks and short paths").
+HOOK_OPTIONS = {"cache": True, "error_model": "numpy", "pipeline_class": _NoAliasCompiler, "_nrt": False}
+
+#: The policy of a hook overload that only calls a ``routine`` (the serial arms'): the routine
+#: allocates, which a caller without reference counting cannot compile.
+FORWARD_OPTIONS = {"cache": True, "error_model": "numpy"}
+
+
 # --------------------------------------------------------------------------
 # Kernels called from Python: their callees private to them
 # --------------------------------------------------------------------------

@@ -176,8 +176,10 @@ def operational_trajectory(robot, p, pd, pdd, work, out, full):
 
     Each robot registers a compiled implementation with
     ``numba.extending.overload(operational_trajectory)`` for its own
-    ``kernel_params()`` NamedTuple type; the compiled pipeline calls it once
-    per placed task.
+    ``kernel_params()`` NamedTuple type, with ``jit_options=HOOK_OPTIONS`` (or
+    ``FORWARD_OPTIONS`` for one that only calls a routine, :mod:`taskenergy._jit`); the
+    compiled pipeline calls it once per placed task.  The arrays passed share no memory
+    that the hook writes: under ``HOOK_OPTIONS`` they are ``noalias``.
 
     Parameters
     ----------
@@ -208,8 +210,9 @@ def joint_trajectory(robot, q, qd, qdd, work, out, pos, full):
     q, qd, qdd : float arrays (n_joints, n_samples) [rad or m, /s, /s^2]: rows 0-2 of ``out``
         (``out[0]``, ``out[1]``, ``out[2]``), where the caller puts the path.
     work : float array (WORK_ROWS, n_samples), scratch.
-    out : float array (6, n_joints, n_samples): rows 0-2 the path, left as they are (a hook
-        may store the values it read back, nothing else); rows 3-5 written as in
+    out : float array (6, n_joints, n_samples): rows 0-2 the path, left as they are (the hook
+        reads them through ``q, qd, qdd`` and never writes them: the arguments may be
+        ``noalias``, :data:`~taskenergy._jit.HOOK_OPTIONS`); rows 3-5 written as in
         :func:`operational_trajectory`.  The path in place saves the hook copying six rows
         (a SCARA joint-space map 10 % of its time, 2026-12-16).
     pos : float array (3, n_samples), written: the end-effector position [m]

@@ -28,7 +28,7 @@ from numba import njit, types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import entry, kernel
+from .._jit import HOOK_OPTIONS, entry, kernel
 from ..drives import DriveArrays
 from .base import (
     WORK_ROWS, Parameters, RobotModel, joint_trajectory, motion_inertia, motion_inertia_from_tool_path,
@@ -411,16 +411,18 @@ def leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4):
 def _leg_stage(k, i, t, cq, qdi, qddi, jq, rlx, rly, rlz, j3, work, out):
     """Eq. 11 for leg i at sample t, and the leg's share of the scratch buffer.
 
-    Writes qd, qdd, tau_act (row 3, which :func:`_platform_stage` completes to tau), its
-    gravity part (row 4, likewise) and tau_friction to ``out``, and J_X row i and J_q,ii to
-    ``work``.  Nothing more: every row a hook's loop over samples writes costs time (the
-    Par4 map, 2026-12-16: two rows of cos q, sin q fewer, 8 % less; docs/model-notes.md).
+    Writes tau_act (row 3, which :func:`_platform_stage` completes to tau), its gravity part
+    (row 4, likewise) and tau_friction (row 5) to ``out``, and J_X row i and J_q,ii to
+    ``work``; qd and qdd are the operational hook's to write (in the joint hook they are the
+    path, rows 1-2 of ``out``, which it only reads: :data:`~taskenergy._jit.HOOK_OPTIONS`).
+    Nothing more: every row a hook's loop over samples writes costs time (the Par4 map,
+    2026-12-16: two rows of cos q, sin q fewer, 8 % less; docs/model-notes.md).
     """
     ta, tg, tf = actuator_torque(cq, qdi, qddi, k.I_eq, k.m_eq, k.g, k.f_s, k.f_v, k.gravity_sign)
     work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t] = rlx, rly
     work[_JX + 4 * i + 2, t], work[_JX + 4 * i + 3, t] = rlz, j3
     work[_JQ + i, t] = jq
-    out[1, i, t], out[2, i, t], out[3, i, t], out[4, i, t], out[5, i, t] = qdi, qddi, ta, tg, tf
+    out[3, i, t], out[4, i, t], out[5, i, t] = ta, tg, tf
 
 
 @kernel
@@ -532,6 +534,7 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
                 xd, yd, zd, vtd, pdd[0, t], pdd[1, t], pdd[2, t], vtdd,
             )  # fmt: skip
             _leg_stage(k, i, t, cq, qdi, qddi, jqi, rlx, rly, rlz, j3, work, out)
+            out[1, i, t], out[2, i, t] = qdi, qddi
     if not _actuation_regular(k, work, n):
         return False
     if full:  # a loop of its own: arctan is a library call that would keep the loop above scalar
@@ -543,7 +546,7 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
     return _platform_regular(k, work, n)
 
 
-@overload(operational_trajectory, jit_options={"cache": True, "error_model": "numpy"})
+@overload(operational_trajectory, jit_options=HOOK_OPTIONS)
 def _par4_operational_trajectory(k, p, pd, pdd, work, out, full):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, p, pd, pdd, work, out, full: par4_trajectory(k, p, pd, pdd, work, out, full)
@@ -799,7 +802,7 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     return _actuation_regular(k, work, n) and _platform_regular(k, work, n)
 
 
-@overload(joint_trajectory, jit_options={"cache": True, "error_model": "numpy"})
+@overload(joint_trajectory, jit_options=HOOK_OPTIONS)
 def _par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, q, qd, qdd, work, out, pos, full: par4_joint_trajectory(
@@ -808,7 +811,7 @@ def _par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     return None
 
 
-@overload(tool_path, jit_options={"cache": True, "error_model": "numpy"})
+@overload(tool_path, jit_options=HOOK_OPTIONS)
 def _par4_tool_path(k, q, qd, work, pos):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, q, qd, work, pos: par4_tool_path(k, q, work, pos)
@@ -859,14 +862,14 @@ def par4_task_inertia(k, p, q, have_q, work, G):
     return _actuation_regular(k, work, n) and _platform_regular(k, work, n)
 
 
-@overload(task_inertia, jit_options={"cache": True, "error_model": "numpy"})
+@overload(task_inertia, jit_options=HOOK_OPTIONS)
 def _par4_task_inertia(k, p, q, have_q, work, G):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, p, q, have_q, work, G: par4_task_inertia(k, p, q, have_q, work, G)
     return None
 
 
-@overload(motion_inertia, jit_options={"cache": True, "error_model": "numpy"})
+@overload(motion_inertia, jit_options=HOOK_OPTIONS)
 def _par4_motion_inertia(k, q, qd, dq, work, aux, m):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, q, qd, dq, work, aux, m: motion_inertia_from_tool_path(k, q, qd, dq, work, aux, m)

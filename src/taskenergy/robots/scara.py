@@ -34,7 +34,7 @@ from numba import types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import entry, kernel
+from .._jit import HOOK_OPTIONS, entry, kernel
 from ..drives import DriveArrays
 from ..sincos import sincos
 from .base import (
@@ -643,35 +643,35 @@ def _is_scara(k) -> bool:
     return isinstance(k, types.BaseNamedTuple) and k.instance_class is ScaraKernel
 
 
-@overload(operational_trajectory, jit_options={"cache": True, "error_model": "numpy"})
+@overload(operational_trajectory, jit_options=HOOK_OPTIONS)
 def _scara_operational_trajectory(k, p, pd, pdd, work, out, full):
     if _is_scara(k):
         return lambda k, p, pd, pdd, work, out, full: scara_operational(k, p, pd, pdd, work, out, full)
     return None
 
 
-@overload(joint_trajectory, jit_options={"cache": True, "error_model": "numpy"})
+@overload(joint_trajectory, jit_options=HOOK_OPTIONS)
 def _scara_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     if _is_scara(k):
         return lambda k, q, qd, qdd, work, out, pos, full: scara_joint(k, q, qd, qdd, work, out, pos, full)
     return None
 
 
-@overload(tool_path, jit_options={"cache": True, "error_model": "numpy"})
+@overload(tool_path, jit_options=HOOK_OPTIONS)
 def _scara_tool_path(k, q, qd, work, pos):
     if _is_scara(k):
         return lambda k, q, qd, work, pos: scara_tool_path(k, q, pos)
     return None
 
 
-@overload(task_inertia, jit_options={"cache": True, "error_model": "numpy"})
+@overload(task_inertia, jit_options=HOOK_OPTIONS)
 def _scara_task_inertia(k, p, q, have_q, work, G):
     if _is_scara(k):
         return lambda k, p, q, have_q, work, G: scara_task_inertia(k, p, q, have_q, work, G)
     return None
 
 
-@overload(motion_inertia, jit_options={"cache": True, "error_model": "numpy"})
+@overload(motion_inertia, jit_options=HOOK_OPTIONS)
 def _scara_motion_inertia(k, q, qd, dq, work, aux, m):
     if _is_scara(k):
         return lambda k, q, qd, dq, work, aux, m: scara_motion_inertia(k, q, dq, m)

@@ -30,7 +30,7 @@ from numba import types
 from numba.extending import overload
 from pydantic import Field
 
-from .._jit import entry, kernel, routine, uncounted
+from .._jit import FORWARD_OPTIONS, entry, kernel, routine, uncounted
 from ..drives import SPEED_AT_REST, DriveArrays, rest_sign
 from ..errors import InputError
 from .base import (
@@ -533,11 +533,10 @@ def solve_rates(k, v, a, s):
 
 @kernel
 def joint_torques_into(k, s, out, t):
-    """RNEA at (s.q, s.qd, s.qdd) plus joint-side friction into out[:, :, t] (rows q, qd, qdd, tau, tau_g, tau_f)."""
+    """RNEA at (s.q, s.qd, s.qdd) plus joint-side friction into out[3:, :, t] (rows tau, tau_g, tau_f)."""
     rnea(k.chain, s.q, s.qd, s.qdd, s.w, s.tau, s.tau_g)
     for j in range(s.q.shape[0]):
         tf = k.f_v[j] * s.qd[j] + k.f_s[j] * rest_sign(s.qd[j])
-        out[0, j, t], out[1, j, t], out[2, j, t] = s.q[j], s.qd[j], s.qdd[j]
         out[3, j, t], out[4, j, t], out[5, j, t] = s.tau[j] + tf, s.tau_g[j], tf
 
 
@@ -564,6 +563,8 @@ def _operational_path(k, p, pd, pdd, out, s, v, a):
         if not within_joint_limits(k, s.q, s.qd):
             return False
         record_arc_rates(s, pd, pdd, t)
+        for j in range(s.q.shape[0]):
+            out[0, j, t], out[1, j, t], out[2, j, t] = s.q[j], s.qd[j], s.qdd[j]
         joint_torques_into(k, s, out, t)
     return True
 
@@ -659,35 +660,35 @@ def _is_serial(k) -> bool:
     return isinstance(k, types.BaseNamedTuple) and k.instance_class is SerialKernel
 
 
-@overload(operational_trajectory, jit_options={"cache": True, "error_model": "numpy"})
+@overload(operational_trajectory, jit_options=FORWARD_OPTIONS)
 def _serial_operational_trajectory(k, p, pd, pdd, work, out, full):
     if _is_serial(k):
         return lambda k, p, pd, pdd, work, out, full: serial_operational(k, p, pd, pdd, work, out, full)
     return None
 
 
-@overload(joint_trajectory, jit_options={"cache": True, "error_model": "numpy"})
+@overload(joint_trajectory, jit_options=FORWARD_OPTIONS)
 def _serial_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
     if _is_serial(k):
         return lambda k, q, qd, qdd, work, out, pos, full: serial_joint(k, q, qd, qdd, work, out, pos, full)
     return None
 
 
-@overload(tool_path, jit_options={"cache": True, "error_model": "numpy"})
+@overload(tool_path, jit_options=FORWARD_OPTIONS)
 def _serial_tool_path(k, q, qd, work, pos):
     if _is_serial(k):
         return lambda k, q, qd, work, pos: serial_tool_path(k, q, qd, work, pos)
     return None
 
 
-@overload(task_inertia, jit_options={"cache": True, "error_model": "numpy"})
+@overload(task_inertia, jit_options=FORWARD_OPTIONS)
 def _serial_task_inertia(k, p, q, have_q, work, G):
     if _is_serial(k):
         return lambda k, p, q, have_q, work, G: serial_task_inertia(k, p, q, have_q, work, G)
     return None
 
 
-@overload(motion_inertia, jit_options={"cache": True, "error_model": "numpy"})
+@overload(motion_inertia, jit_options=FORWARD_OPTIONS)
 def _serial_motion_inertia(k, q, qd, dq, work, aux, m):
     if _is_serial(k):
         return lambda k, q, qd, dq, work, aux, m: motion_inertia_from_tool_path(k, q, qd, dq, work, aux, m)
