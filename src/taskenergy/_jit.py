@@ -113,7 +113,8 @@ class _NoAliasCompiler(CompilerBase):
 #: writes is reached through two of its arguments (rows of one buffer may be passed apart, as
 #: ``out`` and its rows ``q, qd, qdd`` are, when the hook only reads what they share).  Maps on one
 #: thread, the code before in the same process (2026-12-16): Par4 Case 1 0.85-0.87x the time,
-#: SCARA 0.93-0.95x (docs/model-notes.md, "Runtime alias checks and short paths").
+#: SCARA operational 0.93-0.94x, joint 0.95-1.0x (docs/model-notes.md, "The hooks' arrays are
+#: `noalias`").
 HOOK_OPTIONS = {"cache": True, "error_model": "numpy", "pipeline_class": _NoAliasCompiler, "_nrt": False}
 
 #: The policy of a hook overload that only calls a ``routine`` (the serial arms'): the routine
