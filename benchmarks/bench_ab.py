@@ -103,6 +103,11 @@ def main() -> None:
     ap.add_argument("--same", action="store_true", help="this checkout against a copy of itself")
     ap.add_argument("--warm", help=argparse.SUPPRESS)  # a child: compile the copy in this folder into its cache
     args = ap.parse_args()
+    if args.rounds < 1 or args.points < 2:
+        ap.error(f"--rounds {args.rounds}, --points {args.points}: allowed rounds >= 1, points >= 2")
+    if not args.same and subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet",
+                                         f"{args.before}^{{commit}}"], capture_output=True).returncode:  # fmt: skip
+        ap.error(f"--before {args.before}: not a git revision of {ROOT}")
     sys.path.insert(0, str(ROOT / "src"))
     if args.warm:
         sys.path.insert(0, args.warm)
