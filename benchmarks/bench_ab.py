@@ -105,9 +105,13 @@ def main() -> None:
     args = ap.parse_args()
     if args.rounds < 1 or args.points < 2:
         ap.error(f"--rounds {args.rounds}, --points {args.points}: allowed rounds >= 1, points >= 2")
-    if not args.same and subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet",
-                                         f"{args.before}^{{commit}}"], capture_output=True).returncode:  # fmt: skip
-        ap.error(f"--before {args.before}: not a git revision of {ROOT}")
+    label = "this checkout (a copy)"
+    if not args.same:
+        found = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet", "--short",
+                                f"{args.before}^{{commit}}"], capture_output=True, text=True)  # fmt: skip
+        if found.returncode:
+            ap.error(f"--before {args.before}: not a git revision of {ROOT}")
+        label = found.stdout.strip()
     sys.path.insert(0, str(ROOT / "src"))
     if args.warm:
         sys.path.insert(0, args.warm)
@@ -118,9 +122,6 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         package_copy(None if args.same else args.before, folder)
-        label = "this checkout (a copy)" if args.same else subprocess.run(
-            ["git", "-C", str(ROOT), "rev-parse", "--short", args.before], capture_output=True, text=True, check=True,
-        ).stdout.strip()  # fmt: skip
         # Both versions compiled afresh by a process of their own into caches of this run, and
         # loaded from there by this one: both run the same way (code compiled in the measuring
         # process itself ran up to 8 % faster than the same code loaded, 2026-12-16).
