@@ -114,3 +114,16 @@ def test_every_law_is_rest_to_rest_on_the_end_points(robot_name, space, kind):
     else:  # pd, pdd from finite differences of p: finite everywhere, small at the ends
         assert np.all(np.isfinite(res.pd)) and np.all(np.isfinite(res.pdd))
         assert np.abs(res.pd[[0, -1]]).max() < 0.05 * np.abs(res.pd).max()
+
+
+def test_a_law_hands_out_fresh_samples():
+    """The samples of a law and count are computed once and kept: what one caller changes in its
+    arrays must not reach the next caller."""
+    law = MotionLaw(kind="trapezoidal", T=0.2)
+    n = law.embedded_samples(40)
+    first, w2 = law.sample(n), law.coarse_weights(n)
+    for arr in (*first, w2):
+        arr[:] = np.nan
+    again = law.sample(n)
+    assert np.all(np.isfinite(np.concatenate(again))) and np.isfinite(law.coarse_weights(n)).all()
+    assert again.t[0] == 0.0 and again.t[-1] == pytest.approx(0.2) and again.s[-1] == pytest.approx(1.0)

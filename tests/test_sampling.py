@@ -9,7 +9,7 @@ import pytest
 from taskenergy.cases import cases_for
 from taskenergy.errors import InputError
 from taskenergy.robots import get_robot
-from taskenergy.sampling import MIN_SAMPLES, refine, start_samples
+from taskenergy.sampling import MERGE_SAMPLES, MIN_SAMPLES, refine, schedule, start_samples
 from taskenergy.sweep import energy_map, simulate
 
 
@@ -36,10 +36,28 @@ def test_refinement_meets_rtol_on_known_integrals():
         kept[idx] = e
 
     rtol = 1e-5
-    ref = refine(a.size, rtol, evaluate, keep)
+    passes = np.zeros(a.size, dtype=int)
+    counting = lambda m, idx: (np.add.at(passes, idx, 1), evaluate(m, idx))[1]  # noqa: E731
+    ref = refine(a.size, rtol, counting, keep)
     assert np.all(np.abs(kept - exact) / exact <= rtol)
+    # the error falls as h^2, so the first estimate predicts the count: exp(30 t) needs 8x the
+    # start's samples (three doublings), reached in one more pass, not three
+    assert ref.n_samples[-1] >= 8 * ref.n_samples[0] and passes.max() <= 2
     assert np.all(np.diff(ref.n_samples) >= 0) and ref.n_samples[-1] > ref.n_samples[0]
     assert ref.n_samples[0] >= start_samples(rtol) and np.all(ref.error_estimate <= rtol)
+
+
+def test_a_small_group_joins_the_next_larger_count():
+    """Placements predicted to need k doublings of 100 samples run at 100 * 2^k, but a group whose
+    extra samples at the next larger count stay below MERGE_SAMPLES runs with that count."""
+    pending: dict[int, np.ndarray] = {}
+    k = np.array([1] * 1000 + [2] * 5 + [3] * 3)
+    schedule(pending, 100, k, np.arange(k.size))
+    assert 5 * (800 - 400) < MERGE_SAMPLES < 1000 * (800 - 200)
+    assert sorted(pending) == [200, 800]
+    assert np.array_equal(np.sort(pending[800]), np.arange(1000, 1008)) and pending[200].size == 1000
+    schedule(pending, 200, np.array([2]), np.array([7]))  # joins the pending group of 800
+    assert sorted(pending) == [200, 800] and 7 in pending[800]
 
 
 def test_par4_map_meets_rtol_against_a_10000_sample_reference():

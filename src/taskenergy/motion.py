@@ -6,7 +6,8 @@ path (a straight line in operational space here).
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal, NamedTuple
+import functools
+from typing import Any, ClassVar, Literal, NamedTuple
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -77,8 +78,13 @@ class MotionLaw(ValidatedModel):
         nodes, about in proportion to its duration); a node on a phase
         boundary appears twice, once with each one-sided acceleration, so the
         trapezoidal rule integrates every phase separately and stays second
-        order although the acceleration jumps.
+        order although the acceleration jumps.  Fresh arrays, copies of the
+        ones kept for the law and count (:func:`_kept`): a refinement pass asks
+        again for the counts of the pass before.
         """
+        return Samples(*(a.copy() for a in _kept(self, "_sample", n_samples)))
+
+    def _sample(self, n_samples: int) -> Samples:
         parts = []
         for (a, b), m in zip(self.phases(), self._counts(n_samples)):
             t = np.linspace(a, b, m)
@@ -101,6 +107,9 @@ class MotionLaw(ValidatedModel):
     def embedded_samples(self, n_samples: int) -> int:
         """The fewest samples >= ``n_samples`` whose every phase has an even number of steps, so
         that every other node of :meth:`sample` is a grid of twice the step (:meth:`coarse_weights`)."""
+        return _kept(self, "_embedded_samples", n_samples)
+
+    def _embedded_samples(self, n_samples: int) -> int:
         n = max(n_samples, 3 * len(self.phases()))
         while np.any(self._counts(n) % 2 == 0):
             n += 1
@@ -110,6 +119,9 @@ class MotionLaw(ValidatedModel):
         """Trapezoidal weights [s], shape (n_samples,), of every other node of :meth:`sample`'s
         grid, phase by phase (zero on the nodes left out): the same integrals with twice the step,
         for the error estimate of :mod:`taskenergy.sampling`.  Needs :meth:`embedded_samples`."""
+        return _kept(self, "_coarse_weights", n_samples).copy()
+
+    def _coarse_weights(self, n_samples: int) -> np.ndarray:
         parts = []
         for (a, b), m in zip(self.phases(), self._counts(n_samples)):
             if m % 2 == 0:
@@ -132,6 +144,14 @@ class MotionLaw(ValidatedModel):
         return trapezoidal_profile(
             t, self.T, self.accel_fraction * self.T, self.decel_fraction * self.T
         )
+
+
+@functools.lru_cache(maxsize=64)
+def _kept(law: MotionLaw, method: str, n_samples: int) -> Any:
+    """``law.method(n_samples)``, computed once per law, method and count: 20-290 us of numpy
+    each (2026-12-16), paid again by every pass of a refinement (:mod:`taskenergy.sampling`).
+    The callers hand out copies, so that no caller can change what another one gets."""
+    return getattr(law, method)(n_samples)
 
 
 def _trapezoid_weights(t: np.ndarray) -> np.ndarray:

@@ -13,10 +13,14 @@ times the asymptotic one, and a placement is done when it is at most
 ``rtol`` for every reported total (drawn energy, E_c, E_e, E_r), relative
 to the placement's energy.  The first pass uses
 :func:`start_samples`, the count that meets rtol on typical moves of the
-papers' robots; the placements that do not meet it are recomputed with twice
-the samples, and so on, up to :data:`MAX_SAMPLES` (paths close to a
-singularity, where the joint speeds spike in a short time).  A placement
-keeps its finest result.
+papers' robots.  A placement that does not meet it is recomputed with the
+count its estimate predicts (the error falls as h^2: sqrt(estimate / rtol)
+times the samples, rounded up to a power-of-two multiple, at least twice), and
+so on, up to :data:`MAX_SAMPLES` (paths close to a singularity, where the joint
+speeds spike in a short time).  Placements predicted to need the same count
+share one pass; a group too small to repay a pass of its own
+(:data:`MERGE_SAMPLES`) joins the next larger count.  A placement keeps its
+finest result.
 """
 
 from __future__ import annotations
@@ -34,14 +38,23 @@ from .errors import InputError
 MIN_SAMPLES = 33
 MAX_SAMPLES = 65_536
 
-#: Trapezoidal error constant: relative error ~ ERROR_CONSTANT / n^2 on the papers' maps
-#: (Par4 Case 1: 2.9e-4 at 100 samples, the largest of the map; SCARA poly3: 1e-4 to 1e-3).
-ERROR_CONSTANT = 3.0
+#: Extra placement-samples below which a group of placements is computed with the next larger
+#: group's count rather than in a pass of its own: a pass pays ~0.2-0.4 ms of Python (end points,
+#: buffers, the law's samples, bookkeeping), the time of ~2^15 SCARA placement-samples.
+MERGE_SAMPLES = 2**14
+
+#: Trapezoidal error constant of the first pass: it assumes a relative error ERROR_CONSTANT / n^2.
+#: The papers' maps span 0.4-3 (Par4 Case 1: 2.9e-4 at 100 samples, the largest of the map;
+#: SCARA poly3: 1e-5 to 1e-3).  A first pass too fine costs every placement samples, one too
+#: coarse costs refinement passes; 2 took the least time over the five maps of
+#: benchmarks/bench_speed.py at rtol 1e-3 (against 1.5 and 3; docs/model-notes.md, "Time
+#: sampling chosen by accuracy").  The tolerance holds whatever the constant: only the start moves.
+ERROR_CONSTANT = 2.0
 
 
 def start_samples(rtol: float) -> int:
     """Samples of the first pass: the n whose estimate 3 ERROR_CONSTANT / n^2 (three times the
-    asymptotic error) is rtol, within [MIN_SAMPLES, MAX_SAMPLES]."""
+    assumed error) is rtol, within [MIN_SAMPLES, MAX_SAMPLES]."""
     n = math.ceil(math.sqrt(3.0 * ERROR_CONSTANT / rtol))
     return int(min(MAX_SAMPLES, max(MIN_SAMPLES, n)))
 
@@ -93,6 +106,26 @@ def richardson_error(coarse: np.ndarray, fine: np.ndarray) -> np.ndarray:
     return np.where(ok, np.where(scale > 0, err, 0.0), np.nan)
 
 
+def predicted_doublings(error: np.ndarray, rtol: float) -> np.ndarray:
+    """Doublings k >= 1 of the sample count that bring an estimate ``error`` (n,) to ``rtol``:
+    the error falls as h^2, so by 4^k; int (n,)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.ceil(0.5 * np.log2(error / rtol))
+    return np.clip(np.nan_to_num(k, nan=1.0, posinf=64.0), 1, 64).astype(int)
+
+
+def schedule(pending: dict[int, np.ndarray], m: int, k: np.ndarray, ids: np.ndarray) -> None:
+    """Add placements ``ids`` (n,), predicted to need k (n,) doublings of m samples, to ``pending``
+    (sample count -> placements) at m 2^k; a group joins the next larger pending count when the
+    samples that adds are fewer than :data:`MERGE_SAMPLES`."""
+    for doublings in np.unique(k)[::-1]:
+        members, count = ids[k == doublings], m << int(doublings)
+        larger = min((c for c in pending if c > count), default=None)
+        if larger is not None and members.size * (larger - count) < MERGE_SAMPLES:
+            count = larger
+        pending[count] = np.concatenate((pending[count], members)) if count in pending else members
+
+
 def refine(
     n: int,
     rtol: float,
@@ -104,19 +137,23 @@ def refine(
     ``evaluate(m, idx)`` computes placements ``idx`` with about ``m`` samples and
     returns their (k, len(idx)) energies, the same with twice the step, a
     payload and the samples it used; ``keep(idx, payload)`` stores a payload as
-    those placements' result (a later call overwrites).
+    those placements' result (a later call overwrites).  A placement's sample count
+    only grows, so the result kept is its finest.
     """
     check_rtol(rtol)
-    idx = np.arange(n)
-    m = start_samples(rtol)
-    samples, error, start = np.zeros(n, dtype=int), np.full(n, np.nan), 0
-    while True:
+    samples, error = np.zeros(n, dtype=int), np.full(n, np.nan)
+    first = start_samples(rtol)
+    pending = {first: np.arange(n)}  # sample count asked for -> placements; the smallest runs next
+    start = 0
+    while pending:
+        m = min(pending)
+        idx = pending.pop(m)
         fine, coarse, payload, used = evaluate(m, idx)
         keep(idx, payload)
         est = richardson_error(coarse, fine)
         samples[idx], error[idx] = used, est
-        again = est > rtol  # NaN (infeasible) is not refined
-        if not again.any() or 2 * m > MAX_SAMPLES:
-            return Refinement(samples, error, rtol, start or used)
         start = start or used
-        idx, m = idx[again], 2 * m
+        again = est > rtol  # NaN (infeasible) is not refined
+        k = np.minimum(predicted_doublings(est[again], rtol), (MAX_SAMPLES // m).bit_length() - 1)
+        schedule(pending, m, k[k > 0], idx[again][k > 0])
+    return Refinement(samples, error, rtol, start)
