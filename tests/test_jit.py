@@ -60,3 +60,48 @@ def test_a_compiling_and_a_loading_process_get_the_same_bits(tmp_path):
     # them with: one compiled version each in the cache, not a second from the kernels' compile
     for routine in ("_trajectory_energy", "_store_history", "_mark_infeasible"):
         assert len(list((tmp_path / "cache").rglob(f"pipeline.{routine}-*.nbc"))) == 1, routine
+
+
+def test_threads_that_ask_for_work_ahead_at_once_start_one_builder(monkeypatch, tmp_path):
+    """Threads of one process (a Dask worker's) may reach a first compile together: each asks
+    for the work ahead, and the builder thread is started once, not once per asker."""
+    import threading
+    import time
+
+    from taskenergy import _jit
+    from taskenergy.pipeline import _copy_rows
+
+    starts, release = [], threading.Event()
+
+    class Builder(threading.Thread):
+        def start(self):
+            starts.append(1)
+            super().start()
+
+    builder = Builder(target=release.wait, args=(5,), daemon=True)  # serves until released
+    monkeypatch.setattr(_jit, "_AHEAD_THREAD", builder)
+    monkeypatch.setattr(_jit, "_AHEAD_QUEUE", _jit.queue.SimpleQueue())
+    monkeypatch.setattr(_jit, "_ahead_seen", set())
+
+    def slow_marker(name, signature):  # the cache lookup takes a while: the askers overlap
+        time.sleep(0.05)
+        return tmp_path / "not-built"
+
+    monkeypatch.setattr(_jit, "_marker", slow_marker)
+    gate, errors = threading.Barrier(6), []
+
+    def ask(i):
+        gate.wait()
+        try:
+            _jit.prebuild(_copy_rows, (i,))  # any compiled function: only the bookkeeping runs
+        except RuntimeError as exc:  # "threads can only be started once"
+            errors.append(exc)
+
+    askers = [threading.Thread(target=ask, args=(i,)) for i in range(6)]
+    for t in askers:
+        t.start()
+    for t in askers:
+        t.join()
+    release.set()
+    builder.join(timeout=5)
+    assert errors == [] and starts == [1] and _jit._AHEAD_QUEUE.qsize() == 6

@@ -197,13 +197,14 @@ def prebuild(dispatcher, signature: tuple) -> None:
     instruction by instruction, 2026-12-16).
     """
     name = _name(dispatcher)
-    if (name, signature) in _ahead_seen:
-        return
-    _ahead_seen.add((name, signature))
-    if not _marker(name, signature).exists():
-        _AHEAD_QUEUE.put((name, signature))
-        if not _AHEAD_THREAD.is_alive():
-            _AHEAD_THREAD.start()
+    with _AHEAD_LOCK:  # threads of one process (a Dask worker's, a user's) may reach a first run at once
+        if (name, signature) in _ahead_seen:
+            return
+        _ahead_seen.add((name, signature))
+        if not _marker(name, signature).exists():
+            _AHEAD_QUEUE.put((name, signature))
+            if not _AHEAD_THREAD.is_alive():
+                _AHEAD_THREAD.start()
 
 
 def _name(dispatcher) -> str:
@@ -252,6 +253,7 @@ class _Builder:
 
 _AHEAD = _Builder()
 _AHEAD_QUEUE: queue.SimpleQueue = queue.SimpleQueue()
+_AHEAD_LOCK = threading.Lock()
 _ahead_seen: set[tuple] = set()
 
 
