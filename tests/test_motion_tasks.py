@@ -127,3 +127,22 @@ def test_a_law_hands_out_fresh_samples():
     again = law.sample(n)
     assert np.all(np.isfinite(np.concatenate(again))) and np.isfinite(law.coarse_weights(n)).all()
     assert again.t[0] == 0.0 and again.t[-1] == pytest.approx(0.2) and again.s[-1] == pytest.approx(1.0)
+
+
+def test_a_short_phase_keeps_its_samples_few_and_its_move_at_rest():
+    """A trapezoidal law with a phase of 1e-4 T gets an even number of steps in every phase at
+    about the count asked for (three nodes in the short phase), and the move still starts and
+    ends at rest; a phase below MIN_FRACTION is refused, naming the field, rather than dropped
+    (which would start the move at cruise speed)."""
+    from taskenergy.errors import InputError
+    from taskenergy.motion import MIN_FRACTION
+
+    law = MotionLaw(kind="trapezoidal", T=0.15, accel_fraction=1e-4, decel_fraction=0.3)
+    n = law.embedded_samples(95)
+    assert n <= 100
+    t, s, sd, _, _ = law.sample(n)
+    assert s[0] == 0.0 and sd[0] == 0.0 and s[-1] == pytest.approx(1.0) and abs(sd[-1]) < 1e-9
+    assert t[2] == pytest.approx(1e-4 * 0.15) and t[3] == t[2] > t[1] > 0.0  # 3 nodes; the boundary twice
+    for name in ("accel_fraction", "decel_fraction"):
+        with pytest.raises(InputError, match=f"motion.{name}"):
+            MotionLaw(kind="trapezoidal", **{name: MIN_FRACTION / 2})

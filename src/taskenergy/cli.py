@@ -31,7 +31,7 @@ from .cases import available_papers, cases_for, load_paper
 from .energy import BREAKDOWN_DOC
 from .errors import InputError
 from .files import check_output_dir, check_output_file
-from .motion import T_MAX, T_MIN, MotionLaw
+from .motion import MIN_FRACTION, T_MAX, T_MIN, MotionLaw
 from .optimize import MEASURES, OBJECTIVES, TIMING_VARIABLES
 from .parallel import set_threads
 from .provenance import comment_lines, flat, provenance, task_record
@@ -408,7 +408,7 @@ Distance = Real(0.0, 1e3, "m")
 Height = Real(-1e3, 1e3, "m")
 Length = Real(0.0, 1e3, "m", open_low=True)
 Duration = Real(T_MIN, T_MAX, "s")
-Fraction = Real(0.0, 1.0, "(fraction of T)", open_low=True, open_high=True)
+Fraction = Real(MIN_FRACTION, 1.0, "(fraction of T)", open_high=True)
 
 
 @app.command()
@@ -420,8 +420,8 @@ def trajectory(
     z: Annotated[Optional[float], typer.Option(parser=Height, help="height of the task [m] (default: the robot paper's, if fixed)")] = None,
     length: Annotated[Optional[float], typer.Option(parser=Length, help="path length L [m], in (0, 1000] (default: the robot paper's)")] = None,
     time: Annotated[Optional[float], typer.Option(parser=Duration, help="execution time T [s], in [0.001, 1000] (default: the robot paper's)")] = None,
-    accel: Annotated[Optional[float], typer.Option(parser=Fraction, help="acceleration time t1/T, in (0, 1) (trapezoidal law; default 1/3)")] = None,
-    decel: Annotated[Optional[float], typer.Option(parser=Fraction, help="deceleration time t3/T, in (0, 1) (trapezoidal law; default 1/3)")] = None,
+    accel: Annotated[Optional[float], typer.Option(parser=Fraction, help="acceleration time t1/T, in [1e-6, 1) (trapezoidal law; default 1/3)")] = None,
+    decel: Annotated[Optional[float], typer.Option(parser=Fraction, help="deceleration time t3/T, in [1e-6, 1) (trapezoidal law; default 1/3)")] = None,
     law: LawOpt = None,
     space: SpaceOpt = None,
     samples: SamplesOpt = None,

@@ -30,6 +30,13 @@ class Samples(NamedTuple):
 #: accelerations L/T^2 of a 0.1 m move pass 10^5 m/s^2) and the law's samples overflow for tiny T.
 T_MIN, T_MAX = 1e-3, 1e3
 
+#: Shortest acceleration or deceleration phase of a trapezoidal law, as a fraction of T.  A phase
+#: shorter than 1e-12 T is taken for a rounding remnant and dropped (:meth:`MotionLaw.phases`),
+#: which for these phases would start the move at cruise speed, not at rest (accel_fraction
+#: 1e-300 drew 6.3 J with a kinetic term of -7.7 J, 2026-12-16); 1e-6 of T is already a
+#: thousand times the speed change of a robot's fastest drives.
+MIN_FRACTION = 1e-6
+
 
 class MotionLaw(ValidatedModel):
     """A rest-to-rest time law.
@@ -40,9 +47,9 @@ class MotionLaw(ValidatedModel):
         "poly3", "poly5" — cubic and quintic rest-to-rest polynomials (SCARA
         paper, Section 4.1).
     T : total time [s], > 0.
-    accel_fraction : t1 / T, the acceleration time as a fraction of T, in (0, 1)
-        (trapezoidal law only).
-    decel_fraction : t3 / T, the deceleration time as a fraction of T, in (0, 1);
+    accel_fraction : t1 / T, the acceleration time as a fraction of T, in
+        [:data:`MIN_FRACTION`, 1) (trapezoidal law only).
+    decel_fraction : t3 / T, the deceleration time as a fraction of T, in [:data:`MIN_FRACTION`, 1);
         t1 + t3 <= T (trapezoidal law only).
     """
 
@@ -50,8 +57,8 @@ class MotionLaw(ValidatedModel):
 
     kind: Literal["trapezoidal", "poly3", "poly5"] = "trapezoidal"
     T: float = Field(0.150, ge=T_MIN, le=T_MAX, description="execution time [s]")
-    accel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t1/T")
-    decel_fraction: float = Field(1 / 3, gt=0, lt=1, description="t3/T")
+    accel_fraction: float = Field(1 / 3, ge=MIN_FRACTION, lt=1, description="t1/T")
+    decel_fraction: float = Field(1 / 3, ge=MIN_FRACTION, lt=1, description="t3/T")
 
     @model_validator(mode="after")
     def _phases_fit(self) -> MotionLaw:
@@ -95,13 +102,15 @@ class MotionLaw(ValidatedModel):
         return Samples(*(np.concatenate(arrays) for arrays in zip(*parts)))
 
     def _counts(self, n_samples: int) -> np.ndarray:
-        """Nodes per phase (of :meth:`phases`) of :meth:`sample`: about in proportion to the duration."""
+        """Nodes per phase (of :meth:`phases`) of :meth:`sample`: about in proportion to the duration,
+        at least 3 (two steps: a short phase then has an even number of steps without a count of
+        about 2.5 / fraction samples, which :meth:`embedded_samples` would otherwise climb to)."""
         phases = self.phases()
         lengths = np.array([b - a for a, b in phases])
-        counts = np.maximum(2, np.round(n_samples * lengths / self.T).astype(int))
+        counts = np.maximum(3, np.round(n_samples * lengths / self.T).astype(int))
         counts[np.argmax(counts)] += n_samples - counts.sum()
-        if counts.min() < 2:
-            raise InputError(f"task.n_samples = {n_samples}: need at least {2 * len(phases)} for this law")
+        if counts.min() < 3:
+            raise InputError(f"task.n_samples = {n_samples}: need at least {3 * len(phases)} for this law")
         return counts
 
     def embedded_samples(self, n_samples: int) -> int:

@@ -749,7 +749,7 @@ def warm_kernels(study: Study) -> None:
         dict(zip(("d", "phi", "theta", "z"), (float(v[0]) for v in Grid.build(**p.grid).placement(0, 1))))
     spaces = set().union(*(spaces_of(study.task_for(entry)) for axis in study.axes for entry in axis.values))
     for space in sorted(spaces | spaces_of(study.task_for({}))):
-        task = study.task_for({"space": space, "samples": 8})
+        task = study.task_for({"space": space, "samples": 9})  # the fewest a trapezoidal law takes
         task_energy(study.robot_for({}), task, *(np.array([where[k]]) for k in ("d", "phi", "theta", "z")))
 
 
