@@ -311,6 +311,30 @@ def test_bad_study_file_is_one_error_naming_the_key(old, new, named):
     assert named in str(err.value) and "\n" not in str(err.value)
 
 
+def test_cli_study_threads_change_nothing_but_the_time(tmp_path, monkeypatch):
+    """``--threads`` spreads a block's placements: the store's numbers are the same bits for 1
+    and 2 threads; 0 threads is refused in one line naming the option."""
+    from taskenergy import parallel, pipeline
+
+    runner = CliRunner()
+    study_file = tmp_path / "s.toml"
+    study_file.write_text(SMALL.replace("m_p = [0.0, 1.0, 2.0]", "m_p = [0.0, 2.0]"))
+    stores, seen = [], []
+    spread = pipeline.for_blocks
+    monkeypatch.setattr(pipeline, "for_blocks", lambda *a: (seen.append(parallel.threads()), spread(*a))[1])
+    for threads in ("1", "2"):
+        stores.append(tmp_path / f"t{threads}.zarr")
+        res = runner.invoke(app, ["study", str(study_file), "--out", str(stores[-1]), "--scheduler", "synchronous",
+                                  "--threads", threads])  # fmt: skip
+        assert res.exit_code == 0, res.output
+    assert 1 in seen and 2 in seen and parallel.threads() == parallel.default_threads()  # restored after
+    one, two = (st.open_study(p) for p in stores)
+    for name in one.data_vars:
+        np.testing.assert_array_equal(one[name].values, two[name].values, err_msg=name)
+    res = runner.invoke(app, ["study", str(study_file), "--out", str(tmp_path / "t0.zarr"), "--threads", "0"])
+    assert res.exit_code == 2 and "--threads" in res.output and res.output.count("\n") == 1
+
+
 def test_cli_study_resumes_plots_and_refuses_bad_input(tmp_path):
     runner = CliRunner()
     study_file = tmp_path / "s.toml"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -66,6 +67,7 @@ def study(
     out: Annotated[Path, typer.Option(help="the Zarr store of the results (rerun on it to resume)")],
     scheduler: Annotated[str, typer.Option(help="local (a LocalCluster, one process per core), synchronous (in this process), or tcp://HOST:PORT of a running Dask scheduler")] = "local",
     workers: Annotated[Optional[int], typer.Option(parser=Whole(1, 1024), help="worker processes of --scheduler local, 1..1024 (default: one per core)")] = None,
+    threads: Annotated[Optional[int], typer.Option(parser=Whole(1, 4 * (os.cpu_count() or 1)), help="threads for a block's placements (default: the cores with --scheduler synchronous, 1 on a Dask worker); results are identical for any count")] = None,
     restart: Annotated[bool, typer.Option(help="delete the store's results and start over")] = False,
     plot: Annotated[Optional[Path], typer.Option(help="also draw E_min against the design axes (png, pdf, svg, ...)")] = None,
 ) -> None:
@@ -92,7 +94,7 @@ def study(
                     _error(f"block {failure.block} ({failure.designs}) failed: {failure.error}")
                 bar.advance(bar_task)
 
-            report = run_study(spec, out, scheduler=scheduler, workers=workers, restart=restart,
+            report = run_study(spec, out, scheduler=scheduler, workers=workers, threads=threads, restart=restart,
                                started=started, progress=progress)  # fmt: skip
     except InputError as exc:
         _fail(exc)

@@ -11,8 +11,9 @@ any thread count.  Memory grows by one block's scratch per thread.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 
 from .errors import InputError
 
@@ -52,6 +53,19 @@ def set_threads(n: int | None) -> None:
     if n is not None and not 1 <= n <= limit:
         raise InputError(f"threads = {n}: allowed 1 .. {limit} (4 x the {os.cpu_count()} cores)")
     _state["threads"] = n or 0
+
+
+@contextmanager
+def using_threads(n: int | None) -> Iterator[None]:
+    """``n`` threads (:func:`set_threads`; None changes nothing) inside the ``with``, the setting
+    before it afterwards."""
+    before = _state["threads"]
+    if n is not None:
+        set_threads(n)
+    try:
+        yield
+    finally:
+        _state["threads"] = before
 
 
 def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:

@@ -523,21 +523,20 @@ def compute_block(study: Study, region: Region, threads: int | None = None) -> d
     """Evaluate every design of a block (runs on a worker): result name -> array of shape
     (block shape + the variable's own dimensions); designs sharing a robot reuse it.
 
-    ``threads``: the placements' thread count, set for the process (a Dask worker thread
+    ``threads``: the placements' thread count while the block computes (a Dask worker thread
     computes its block on 1, its own core); None keeps the process's.  The values do not
     depend on it.
     """
-    if threads is not None:
-        parallel.set_threads(threads)
     indices = list(product(*(range(s.start, s.stop) for s in region)))
     robots: dict[str, RobotModel] = {}
     rows = []
-    for index in indices:
-        settings = study.settings(index)
-        robot_key = repr(sorted((k, v) for k, v in settings.items() if k not in TASK_OPTIONS))
-        if robot_key not in robots:
-            robots[robot_key] = study.robot_for(settings)
-        rows.append(evaluate_design(study, robots[robot_key], study.task_for(settings)))
+    with parallel.using_threads(threads):
+        for index in indices:
+            settings = study.settings(index)
+            robot_key = repr(sorted((k, v) for k, v in settings.items() if k not in TASK_OPTIONS))
+            if robot_key not in robots:
+                robots[robot_key] = study.robot_for(settings)
+            rows.append(evaluate_design(study, robots[robot_key], study.task_for(settings)))
     shape = tuple(s.stop - s.start for s in region)
     return {k: np.asarray([r[k] for r in rows]).reshape(shape + np.shape(rows[0][k])) for k in rows[0]}
 
@@ -754,16 +753,19 @@ def warm_kernels(study: Study) -> None:
 
 
 @contextmanager
-def _scheduler(name: str, workers: int | None) -> Iterator[Callable[[Study, list[tuple[int, Region]]], Iterator]]:
+def _scheduler(
+    name: str, workers: int | None, threads: int | None = None
+) -> Iterator[Callable[[Study, list[tuple[int, Region]]], Iterator]]:
     """A function that starts the blocks and returns an iterator of ``(k, result, error)``, one
     as each block finishes: in this process (``synchronous``), on a new LocalCluster (``local``: ``workers``
     processes, default one per core, one thread each) or on the cluster at a
-    ``tcp://HOST:PORT`` address."""
+    ``tcp://HOST:PORT`` address.  ``threads``: the placements' threads of a block (None: the
+    process's own in this process, 1 on a worker)."""
     if name == "synchronous":
         def run(study: Study, todo: list[tuple[int, Region]]) -> Iterator:
             for k, region in todo:
                 try:
-                    yield k, compute_block(study, region), None
+                    yield k, compute_block(study, region, threads), None
                 except Exception as exc:  # reported with the block's designs, the rest goes on
                     yield k, None, exc
 
@@ -787,7 +789,7 @@ def _scheduler(name: str, workers: int | None) -> Iterator[Callable[[Study, list
         # submitted now (not at the first next()), in ``todo``'s order of priority
         digest = hashlib.sha256(study.text.encode()).hexdigest()[:16]
         for i, (k, region) in enumerate(todo):
-            fut = client.submit(compute_block, study, region, 1, key=f"study-{digest}-block-{k}", pure=False,
+            fut = client.submit(compute_block, study, region, threads or 1, key=f"study-{digest}-block-{k}", pure=False,
                                 priority=len(todo) - i)  # fmt: skip
             running[fut] = k
         return _as_finished()
@@ -827,11 +829,16 @@ def run_study(
     *,
     scheduler: str = "local",
     workers: int | None = None,
+    threads: int | None = None,
     restart: bool = False,
     started: Callable[[int, int], None] | None = None,
     progress: Callable[[int, Failure | None], None] | None = None,
 ) -> StudyRun:
     """Compute the study's pending blocks and write each into the store at ``out``.
+
+    ``threads``: the threads over which a block's placements are spread (None: all cores with
+    ``scheduler="synchronous"``, 1 on a Dask worker, which has a core of its own); the results do
+    not depend on it.
 
     ``started(pending, total)`` is called once the blocks to compute are known
     (before any runs; a new store's template is written after they are
@@ -854,7 +861,7 @@ def run_study(
     warm_kernels(study)
     # the largest blocks first: the last to finish are small ones (load balance over the workers)
     todo.sort(key=lambda k: -math.prod(s.stop - s.start for s in blocks[k]))
-    with _scheduler(scheduler, workers) as run, _event_loop() as loop:
+    with _scheduler(scheduler, workers, threads) as run, _event_loop() as loop:
         results = run(study, [(k, blocks[k]) for k in todo])
         if not resume:  # the template is written while the workers compute the first blocks
             create_store(out, study)
