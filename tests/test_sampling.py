@@ -56,7 +56,7 @@ def test_a_small_group_joins_the_next_larger_count():
     assert 5 * (800 - 400) < MERGE_SAMPLES < 1000 * (800 - 200)
     assert sorted(pending) == [200, 800]
     assert np.array_equal(np.sort(pending[800]), np.arange(1000, 1008)) and pending[200].size == 1000
-    schedule(pending, 200, np.array([2]), np.array([7]))  # joins the pending group of 800
+    schedule(pending, 200, np.array([1]), np.array([7]))  # 400 asked, 800 pending: it joins that
     assert sorted(pending) == [200, 800] and 7 in pending[800]
 
 

@@ -33,8 +33,8 @@ T_MIN, T_MAX = 1e-3, 1e3
 #: Shortest acceleration or deceleration phase of a trapezoidal law, as a fraction of T.  A phase
 #: shorter than 1e-12 T is taken for a rounding remnant and dropped (:meth:`MotionLaw.phases`),
 #: which for these phases would start the move at cruise speed, not at rest (accel_fraction
-#: 1e-300 drew 6.3 J with a kinetic term of -7.7 J, 2026-12-16); 1e-6 of T is already a
-#: thousand times the speed change of a robot's fastest drives.
+#: 1e-300 drew 6.3 J with a kinetic term of -7.7 J, 2026-12-16).  At 1e-6 the phase's
+#: acceleration is ~3e5 times that of the papers' law (accel_fraction 1/3).
 MIN_FRACTION = 1e-6
 
 

@@ -39,8 +39,9 @@ MIN_SAMPLES = 33
 MAX_SAMPLES = 65_536
 
 #: Extra placement-samples below which a group of placements is computed with the next larger
-#: group's count rather than in a pass of its own: a pass pays ~0.2-0.4 ms of Python (end points,
-#: buffers, the law's samples, bookkeeping), the time of ~2^15 SCARA placement-samples.
+#: group's count rather than in a pass of its own: a pass pays ~0.12 ms of Python (end points,
+#: buffers, bookkeeping; 116 us for 8 SCARA placements, 2026-12-16), about what 2^14 SCARA
+#: placement-samples take.
 MERGE_SAMPLES = 2**14
 
 #: Trapezoidal error constant of the first pass: it assumes a relative error ERROR_CONSTANT / n^2.
