@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
-from taskenergy.motion import MotionLaw, trapezoidal_profile
+from taskenergy.motion import MIN_FRACTION, MotionLaw, trapezoidal_profile
 from taskenergy.tasks import SegmentTask, segment_endpoints
 
 
@@ -135,7 +139,6 @@ def test_a_short_phase_keeps_its_samples_few_and_its_move_at_rest():
     ends at rest; a phase below MIN_FRACTION is refused, naming the field, rather than dropped
     (which would start the move at cruise speed)."""
     from taskenergy.errors import InputError
-    from taskenergy.motion import MIN_FRACTION
 
     law = MotionLaw(kind="trapezoidal", T=0.15, accel_fraction=1e-4, decel_fraction=0.3)
     n = law.embedded_samples(95)
@@ -146,3 +149,30 @@ def test_a_short_phase_keeps_its_samples_few_and_its_move_at_rest():
     for name in ("accel_fraction", "decel_fraction"):
         with pytest.raises(InputError, match=f"motion.{name}"):
             MotionLaw(kind="trapezoidal", **{name: MIN_FRACTION / 2})
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    robot_name=st.sampled_from(["par4", "scara"]),
+    space=st.sampled_from(["operational", "joint"]),
+    kind=st.sampled_from(["trapezoidal", "poly3", "poly5"]),
+    log_T=st.floats(-3.0, 3.0),
+    accel=st.floats(math.log10(MIN_FRACTION), math.log10(0.45)).map(lambda x: 10.0**x),
+    decel=st.floats(math.log10(MIN_FRACTION), math.log10(0.45)).map(lambda x: 10.0**x),
+)
+@example(robot_name="par4", space="operational", kind="trapezoidal", log_T=-0.8, accel=MIN_FRACTION, decel=MIN_FRACTION)
+def test_any_valid_law_moves_rest_to_rest(robot_name, space, kind, log_T, accel, decel):
+    """For any law the models accept (T from 1 ms to 1000 s, phases down to MIN_FRACTION of T)
+    the drives' work on the kinetic energy sums to zero over the move, as from rest to rest it
+    must: |kinetic| <= 1e-4 of the largest energy term at 201 samples (at most 1.6e-5 measured).
+    A phase dropped from the law would start the move at cruise speed: the term is then of the
+    order of the others."""
+    from taskenergy.robots import get_robot
+    from taskenergy.sweep import simulate
+
+    law = MotionLaw(kind=kind, T=10.0**log_T, accel_fraction=accel, decel_fraction=decel)
+    task = SegmentTask(L=0.1, law=law, n_samples=201, space=space)
+    res = simulate(get_robot(robot_name), task, **REST_PLACEMENTS[robot_name])
+    assert res.feasible
+    scale = max(abs(v) for v in res.breakdown.values())
+    assert abs(res.breakdown["kinetic"]) <= 1e-4 * scale, res.breakdown
