@@ -2,16 +2,19 @@
 and with this one, their runs taking turns, and the ratio after/before paired round by round.
 
 Run: python benchmarks/bench_ab.py [--before HEAD~1] [--rounds 16] [--maps "par4 case1" ...]
-     [--points 100] [--same]
+     [--points 100] [--same] [--threads 1]
 The earlier version (``--before``, any git revision of this checkout) is taken from git, copied
 under the name ``taskenergy_before`` and imported beside ``taskenergy`` (the sources of this
 checkout, ``src/``), each with its own compile cache.  This machine's speed drifts by up to 2x
 between spells, minutes apart; within a round the two versions run seconds apart, and each
-round alternates which goes first.  Per map (one thread, warm): the median and least CPU time
-of each version [ms] and the median and quartiles of after/before over the rounds.  Two copies of
-the same code differ by 2-9 % on the SCARA maps, the same way in every run of one machine state
-(not through the order of the runs, which alternates; likely where the machine code lands):
-``--same`` times this checkout against a copy of itself, the resolution to read ratios against.
+round alternates which goes first.  Per map (warm): the median and least time of each version
+[ms] and the median and quartiles of after/before over the rounds; on one thread (the default)
+the calling thread's CPU time, which does not count the waits of a shared machine, and with
+``--threads N`` > 1 the wall time (the CPU time of the pool's threads is not the caller's).  Two
+copies of the same code differ by 2-9 % on the SCARA maps on one thread, the same way in every
+run of one machine state (not through the order of the runs, which alternates; likely where the
+machine code lands), and by 10-26 % on two threads (2026-12-17): ``--same`` times this checkout
+against a copy of itself, the resolution to read ratios against.
 """
 
 from __future__ import annotations
@@ -60,12 +63,12 @@ def package_copy(revision: str | None, folder: Path) -> None:
             path.write_text(renamed)
 
 
-def map_calls(package: str, names: list[str], points: int) -> dict[str, Callable[[], object]]:
+def map_calls(package: str, names: list[str], points: int, threads: int = 1) -> dict[str, Callable[[], object]]:
     """The energy map (and for a SCARA map its TEI map) of each of ``names`` with ``package``,
-    on ``points`` x ``points`` placements of the bench_speed grid."""
+    on ``points`` x ``points`` placements of the bench_speed grid, on ``threads`` threads."""
     te = importlib.import_module(package)
     sweep, tasks = (importlib.import_module(f"{package}.{m}") for m in ("sweep", "tasks"))
-    importlib.import_module(f"{package}.parallel").set_threads(1)
+    importlib.import_module(f"{package}.parallel").set_threads(threads)
     calls = {}
     for name in names:
         robot_name, kw, grid, n = MAPS[name]
@@ -78,8 +81,8 @@ def map_calls(package: str, names: list[str], points: int) -> dict[str, Callable
     return calls
 
 
-def paired(before: dict, after: dict, rounds: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """CPU times [ms] of ``rounds`` calls of each map with each version, taking turns."""
+def paired(before: dict, after: dict, rounds: int, clock: Callable[[], float]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Times [ms] on ``clock`` of ``rounds`` calls of each map with each version, taking turns."""
     for fn in (*before.values(), *after.values()):  # compile or load, then warm
         fn()
     times = {name: ([], []) for name in before}
@@ -87,9 +90,9 @@ def paired(before: dict, after: dict, rounds: int) -> dict[str, tuple[np.ndarray
         for name in before:
             order = ((0, before), (1, after)) if r % 2 else ((1, after), (0, before))
             for side, calls in order:
-                t0 = time.thread_time()
+                t0 = clock()
                 calls[name]()
-                times[name][side].append(1e3 * (time.thread_time() - t0))
+                times[name][side].append(1e3 * (clock() - t0))
     return {name: (np.array(a), np.array(b)) for name, (a, b) in times.items()}
 
 
@@ -101,10 +104,12 @@ def main() -> None:
                     choices=sorted(MAPS))  # fmt: skip
     ap.add_argument("--points", type=int, default=100, help="placements per side of each map")
     ap.add_argument("--same", action="store_true", help="this checkout against a copy of itself")
+    ap.add_argument("--threads", type=int, default=1, help="threads of the maps (above 1: wall time)")
     ap.add_argument("--warm", help=argparse.SUPPRESS)  # a child: compile the copy in this folder into its cache
     args = ap.parse_args()
-    if args.rounds < 1 or args.points < 2:
-        ap.error(f"--rounds {args.rounds}, --points {args.points}: allowed rounds >= 1, points >= 2")
+    if args.rounds < 1 or args.points < 2 or not 1 <= args.threads <= 4 * (os.cpu_count() or 1):
+        ap.error(f"--rounds {args.rounds}, --points {args.points}, --threads {args.threads}: allowed rounds >= 1, "
+                 f"points >= 2, threads 1 .. {4 * (os.cpu_count() or 1)}")  # fmt: skip
     label = "this checkout (a copy)"
     if not args.same:
         found = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet", "--short",
@@ -130,11 +135,13 @@ def main() -> None:
                         "--maps", *args.maps], check=True)  # fmt: skip
         sys.path.insert(0, str(folder))
         now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-        print(f"{machine()}, {now}; one thread; before: {label}, after: this checkout; "
+        threads = "one thread, CPU time" if args.threads == 1 else f"{args.threads} threads, wall time"
+        print(f"{machine()}, {now}; {threads}; before: {label}, after: this checkout; "
               f"{args.points}x{args.points} placements, {args.rounds} rounds")  # fmt: skip
-        after = map_calls("taskenergy", args.maps, args.points)
-        before = map_calls(BEFORE, args.maps, args.points)
-        for name, (a, b) in paired(before, after, args.rounds).items():
+        after = map_calls("taskenergy", args.maps, args.points, args.threads)
+        before = map_calls(BEFORE, args.maps, args.points, args.threads)
+        clock = time.thread_time if args.threads == 1 else time.perf_counter
+        for name, (a, b) in paired(before, after, args.rounds, clock).items():
             r = b / a
             q1, med, q3 = np.quantile(r, [0.25, 0.5, 0.75])
             print(f"  {name:32s} before {np.median(a):7.2f} ms (least {a.min():7.2f})  after {np.median(b):7.2f} ms "

@@ -18,7 +18,8 @@ BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 #: script -> (its smallest arguments, a line its report must contain)
 RUNS = {
     # --same: a copy of this checkout, so that the test needs no git history
-    "bench_ab.py": (["--same", "--maps", "scara poly3 operational", "--points", "6", "--rounds", "1"], "after/before"),
+    "bench_ab.py": (["--same", "--maps", "scara poly3 operational", "--points", "6", "--rounds", "1", "--threads", "2"],
+                    "after/before"),
     "bench_par4.py": (["--repeat", "1"], "the hook's roots and divisions alone"),
     "bench_scara.py": (["--repeat", "1"], "drives alone"),
     "bench_chain.py": (["--samples", "200", "--python-samples", "5", "--repeat", "1"], "max |tau - pin.rnea|"),
