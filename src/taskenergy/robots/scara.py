@@ -686,10 +686,12 @@ def _scara_motion_inertia(k, q, qd, dq, work, aux, m):
 @entry
 @kernel
 def _ik_kernel(k, p, out):
+    """cos and sin of theta_1, theta_2 and q3 (5, n) of the tool positions p (n, 3), NaN outside
+    the workspace; the angles are numpy's arctan2 of them (:meth:`Scara.inverse_kinematics`)."""
     for a in range(p.shape[0]):
         c1, s1, c2, s2, q3, _ = inverse_kinematics_point(p[a, 0], p[a, 1], p[a, 2], k.a1, k.a2, k.z0, k.elbow)
         bad = np.nan if not in_workspace(c2, q3, k.c2_min, k.q3_max) else 0.0
-        out[a, 0], out[a, 1], out[a, 2] = np.arctan2(s1, c1) + bad, np.arctan2(s2, c2) + bad, q3 + bad
+        out[0, a], out[1, a], out[2, a], out[3, a], out[4, a] = c1 + bad, s1 + bad, c2 + bad, s2 + bad, q3 + bad
 
 
 @entry
@@ -800,8 +802,14 @@ class Scara(RobotModel):
         r_in <= r <= r_out or the stroke 0 <= q_3 <= q3_max.
         """
         p = np.asarray(p, dtype=float)
-        out = np.empty((int(np.prod(p.shape[:-1])), 3))
-        _ik_kernel(self.kernel_params(), _flat(p), out)
+        cs = np.empty((5, int(np.prod(p.shape[:-1]))))
+        _ik_kernel(self.kernel_params(), _flat(p), cs)
+        out = np.empty((cs.shape[1], 3))
+        # numpy's arctan2 runs on vector units; libm's, called per point in the kernel, took 0.6
+        # of the 0.75 ms of a 10,000-placement map's end points (2026-12-17)
+        np.arctan2(cs[1], cs[0], out=out[:, 0])
+        np.arctan2(cs[3], cs[2], out=out[:, 1])
+        out[:, 2] = cs[4]
         return out.reshape(p.shape)
 
     def forward_kinematics(self, q: np.ndarray) -> np.ndarray:
