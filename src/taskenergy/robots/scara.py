@@ -805,8 +805,8 @@ class Scara(RobotModel):
         cs = np.empty((5, int(np.prod(p.shape[:-1]))))
         _ik_kernel(self.kernel_params(), _flat(p), cs)
         out = np.empty((cs.shape[1], 3))
-        # numpy's arctan2 runs on vector units; libm's, called per point in the kernel, took 0.6
-        # of the 0.75 ms of a 10,000-placement map's end points (2026-12-17)
+        # numpy's arctan2 runs on vector units; with libm's per point in the kernel the end points
+        # of a 10,000-placement map took 0.75 ms, now 0.31-0.38 (2026-12-17)
         np.arctan2(cs[1], cs[0], out=out[:, 0])
         np.arctan2(cs[3], cs[2], out=out[:, 1])
         out[:, 2] = cs[4]
