@@ -104,6 +104,9 @@ REFUSED = [
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--samples", "0"], "--samples"),
     (["map", "par4", "--samples", "0"], "--samples"),
     (["reproduce", "--samples", "0"], "--samples"),
+    (["reproduce", "--samples", "8"], "task.n_samples"),  # a trapezoidal law takes 3 per phase
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--samples", "6"], "task.n_samples"),
+    (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--accel", "1e-7"], "--accel"),
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--set", "m_p=inf"], "m_p"),
     (["map", "par4", "--set", "m_p=inf"], "m_p"),
     (["trajectory", "par4", "--d", "0.1", "--theta", "0", "--phi", "0", "--set", "m_p=true"], "m_p"),

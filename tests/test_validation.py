@@ -69,6 +69,7 @@ def test_overrides_win_over_variant():
         ({"L": -0.1}, "L"),
         ({"n_samples": 1}, "n_samples"),
         ({"n_samples": 2}, "n_samples"),
+        ({"n_samples": 8}, "task.n_samples = 8: need at least 9"),  # trapezoidal: 3 nodes per phase
         ({"law": {"T": 0.0}}, "T"),
         ({"law": {"T": -0.15}}, "T"),
         ({"law": {"accel_fraction": 0.6, "decel_fraction": 0.5}}, "accel_fraction + decel_fraction"),
@@ -115,3 +116,20 @@ def test_bad_placement_is_named(par4, task, bad):
     with pytest.raises(InputError, match=name):
         energy_map(par4, task, **grid)
 
+
+
+@pytest.mark.parametrize(
+    "change, named",
+    [
+        ({"n_samples": 8}, "cycle: n_samples = 8: need at least 9"),  # trapezoidal moves: 3 per phase
+        ({"segments": [{}, {}]}, "cycle: segments: need 1 or"),
+        ({"waypoints": [{"x": 0.1, "y": 0.0, "z": 0.0}] * 2, "segments": [{}]}, "a move needs two distinct"),
+    ],
+)
+def test_bad_cycle_names_its_rule_in_one_line(change, named):
+    """A rule across a cycle's fields is refused with its own message, not the whole input."""
+    from taskenergy.cycles import CycleTask
+
+    with pytest.raises(InputError) as exc:
+        CycleTask(**(CycleTask.builtin("adept").model_dump() | change))
+    assert named in str(exc.value) and "{" not in str(exc.value) and "\n" not in str(exc.value)

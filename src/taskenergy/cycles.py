@@ -68,6 +68,9 @@ class CycleTask(ValidatedModel):
             a, b = self.waypoints[k], self.waypoints[k + 1]
             if (a.x, a.y, a.z) == (b.x, b.y, b.z):
                 raise ValueError(f"waypoints[{k}] and waypoints[{k + 1}]: a move needs two distinct points")
+        need = max(s.law.min_samples() for s in self.segments)
+        if self.n_samples < need:
+            raise ValueError(f"n_samples = {self.n_samples}: need at least {need} for its laws (3 per phase)")
         return self
 
 

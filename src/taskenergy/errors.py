@@ -17,14 +17,18 @@ def describe_validation_error(exc: ValidationError, where: str) -> InputError:
     """Turn a pydantic ``ValidationError`` into one readable, one-line ``InputError``.
 
     Each part names the field (``where.field``), the value given and the rule
-    it broke, e.g. ``par4.r_u = -1.0: Input should be greater than 0``; several
-    parts are joined by "; ".
+    it broke, e.g. ``par4.r_u = -1.0: Input should be greater than 0``; a rule across fields
+    (a model validator) gives its own message, which names them, without the whole input;
+    several parts are joined by "; ".
     """
     parts = []
     for err in exc.errors():
-        field = ".".join(str(p) for p in err["loc"]) or "(root)"
-        value = err.get("input", "missing")
-        parts.append(f"{where}.{field} = {value!r}: {err['msg'].removeprefix('Value error, ')}")
+        msg = err["msg"].removeprefix("Value error, ")
+        if not err["loc"]:  # a rule across fields (a model validator): its message names them
+            parts.append(f"{where}: {msg}")
+            continue
+        field = ".".join(str(p) for p in err["loc"])
+        parts.append(f"{where}.{field} = {err.get('input', 'missing')!r}: {msg}")
     return InputError("; ".join(parts))
 
 

@@ -101,6 +101,10 @@ class MotionLaw(ValidatedModel):
             parts.append((t, s, sd, sdd, _trapezoid_weights(t)))
         return Samples(*(np.concatenate(arrays) for arrays in zip(*parts)))
 
+    def min_samples(self) -> int:
+        """The fewest samples :meth:`sample` takes: 3 per phase (:meth:`_counts`)."""
+        return 3 * len(self.phases())
+
     def _counts(self, n_samples: int) -> np.ndarray:
         """Nodes per phase (of :meth:`phases`) of :meth:`sample`: about in proportion to the duration,
         at least 3 (two steps: a short phase then has an even number of steps without a count of
@@ -110,7 +114,7 @@ class MotionLaw(ValidatedModel):
         counts = np.maximum(3, np.round(n_samples * lengths / self.T).astype(int))
         counts[np.argmax(counts)] += n_samples - counts.sum()
         if counts.min() < 3:
-            raise InputError(f"task.n_samples = {n_samples}: need at least {3 * len(phases)} for this law")
+            raise InputError(f"task.n_samples = {n_samples}: need at least {self.min_samples()} for this law")
         return counts
 
     def embedded_samples(self, n_samples: int) -> int:
@@ -119,7 +123,7 @@ class MotionLaw(ValidatedModel):
         return _kept(self, "_embedded_samples", n_samples)
 
     def _embedded_samples(self, n_samples: int) -> int:
-        n = max(n_samples, 3 * len(self.phases()))
+        n = max(n_samples, self.min_samples())
         while np.any(self._counts(n) % 2 == 0):
             n += 1
         return n

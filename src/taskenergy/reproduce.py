@@ -286,6 +286,7 @@ def reproduce(
     robot = get_robot(paper.robot, name, overrides)
     rows: list[Row] = []
     maps: dict[str, xr.Dataset] = {}
+    tasks = {case_name: case.task(n_samples) for case_name, case in paper.cases.items()}  # checked before any map
     for index, (case_name, case) in enumerate(paper.cases.items(), 1):
         published_rows = [r for r in paper.tables[case.table] if r.get("case", case_name) == case_name]
         if progress is not None:
@@ -293,7 +294,7 @@ def reproduce(
             progress(f"Table {case.table} {names[0]}" + (f"-{names[-1]}" if len(names) > 1 else ""),
                      index, len(paper.cases))  # fmt: skip
         with_tei = case.summary == "tei"
-        ds = energy_map(robot, case.task(n_samples), **case.grid(points), tei=with_tei)
+        ds = energy_map(robot, tasks[case_name], **case.grid(points), tei=with_tei)
         ds.attrs["case"] = case_name
         maps[case_name] = ds
         ours_rows = [tei_summary(ds)] if with_tei else extrema(ds, panel=case.panels)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, ValidationInfo, field_validator
 
 from .errors import InputError, ValidatedModel
 from .motion import MotionLaw
@@ -40,6 +40,13 @@ class SegmentTask(ValidatedModel):
         "inverse kinematics of the end points (joint)",
     )
 
+    @field_validator("n_samples")
+    @classmethod
+    def _enough_for_the_law(cls, n: int, info: ValidationInfo) -> int:
+        law = info.data.get("law")  # validated before: declared above
+        if law is not None and n < law.min_samples():
+            raise ValueError(f"need at least {law.min_samples()} for a {law.kind} law (3 per phase)")
+        return n
 
     def time_grid(self) -> np.ndarray:
         """Time samples [s], shape (n_samples,)."""
