@@ -105,3 +105,31 @@ def test_threads_that_ask_for_work_ahead_at_once_start_one_builder(monkeypatch, 
     release.set()
     builder.join(timeout=5)
     assert errors == [] and starts == [1] and _jit._AHEAD_QUEUE.qsize() == 6
+
+
+def test_wide_vectors_only_on_cpus_that_run_them_at_full_clock():
+    """512-bit vectors are preferred on an Ice Lake or later Intel CPU with AVX-512F (and AMD
+    Zen 4, 5), never on Skylake-SP, whose clock drops under them, nor on a CPU without AVX-512F."""
+    from taskenergy._jit import vector_features
+
+    avx512 = "+avx2,+avx512f,+avx512vl,+fma"
+    assert vector_features("rocketlake", avx512) == avx512 + ",-prefer-256-bit"
+    assert vector_features("znver4", avx512).endswith(",-prefer-256-bit")
+    assert vector_features("skylake-avx512", avx512) is None
+    assert vector_features("cascadelake", avx512) is None
+    assert vector_features("rocketlake", "+avx2,-avx512f,+avx512fp16,+fma") is None  # fp16 is not F
+
+
+def test_the_kernels_compile_for_the_chosen_features():
+    """numba's target machine (and so its disk cache's key) has the features the policy chose for
+    this host, unless the user named them (``NUMBA_CPU_FEATURES``)."""
+    import llvmlite.binding as llvm
+    import numba
+    from numba.core.codegen import get_host_cpu_features
+    from numba.core.registry import cpu_target
+
+    from taskenergy._jit import vector_features
+
+    chosen = os.environ.get("NUMBA_CPU_FEATURES") or vector_features(llvm.get_host_cpu_name(), get_host_cpu_features())
+    assert numba.config.CPU_FEATURES == chosen
+    assert cpu_target.target_context.codegen()._tm_features == (chosen or get_host_cpu_features())

@@ -78,6 +78,41 @@ for _option in (
 ):
     llvm.set_option("taskenergy", _option)
 
+#: CPUs whose 512-bit vector instructions cost no clock speed worth counting (Intel from Ice Lake
+#: on, AMD from Zen 4), by LLVM's names.  LLVM still prefers 256-bit vectors on every Intel CPU
+#: (its tuning for the first AVX-512 parts, Skylake-SP, whose clock dropped under 512-bit code).
+WIDE_VECTOR_CPUS = frozenset({
+    "icelake-client", "icelake-server", "tigerlake", "rocketlake", "sapphirerapids",
+    "emeraldrapids", "graniterapids", "graniterapids-d", "diamondrapids", "znver4", "znver5",
+})  # fmt: skip
+
+
+def vector_features(cpu: str, features: str) -> str | None:
+    """The CPU features to compile for on CPU ``cpu`` (LLVM's name) with ``features`` (LLVM's
+    "+avx2,-sse4a,..." list): with 512-bit vectors preferred on a CPU of
+    :data:`WIDE_VECTOR_CPUS` that has AVX-512F, else None (numba's default).
+
+    Measured on a Rocket Lake KVM guest, one thread (2026-12-17, docs/model-notes.md): the
+    SCARA operational hook 7.2 -> 5.4 ms, its drive chain 4.9 -> 4.2 ms, its map 17.2 -> 15.6
+    ms; the Par4 map within the noise.
+    """
+    if cpu not in WIDE_VECTOR_CPUS or "+avx512f" not in features.split(","):
+        return None
+    return features + ",-prefer-256-bit"
+
+
+def _prefer_wide_vectors() -> None:
+    """Compile for :func:`vector_features` unless the user chose the CPU (``NUMBA_CPU_NAME``,
+    ``NUMBA_CPU_FEATURES``).  It takes effect if no numba function was compiled before in this
+    process (numba fixes its target machine then); the disk cache keys code on the features."""
+    from numba.core.codegen import get_host_cpu_features
+
+    if numba.config.CPU_NAME is None and numba.config.CPU_FEATURES is None:
+        numba.config.CPU_FEATURES = vector_features(llvm.get_host_cpu_name(), get_host_cpu_features())
+
+
+_prefer_wide_vectors()
+
 _FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
 
 kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath=_FASTMATH)
