@@ -1,4 +1,8 @@
-"""Helpers shared by the benchmark scripts: the machine's name and warm timings."""
+"""Helpers shared by the benchmark scripts: the machine's name and warm timings.
+
+Importing it keeps freed memory in the process (:func:`taskenergy.heap.keep_freed`), as the
+command line and the study's workers do: the benchmarks time what they run.
+"""
 
 from __future__ import annotations
 
@@ -7,17 +11,27 @@ import subprocess
 import time
 from collections.abc import Callable
 
+import numba
+from taskenergy import heap
+
+heap.keep_freed()
+
 
 def machine() -> str:
-    """CPU model name from ``lscpu`` ("unknown" if it cannot be read)."""
+    """CPU model name from ``lscpu`` ("unknown" if it cannot be read), the vectors the kernels
+    prefer (:func:`taskenergy._jit.vector_features`) and whether freed memory is kept."""
+    name = "unknown"
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+        out = ""
     for line in out.splitlines():
         if line.startswith("Model name:"):
-            return line.split(":", 1)[1].strip()
-    return "unknown"
+            name = line.split(":", 1)[1].strip()
+    import taskenergy._jit  # noqa: F401  (sets the CPU features)
+
+    wide = "-prefer-256-bit" in (numba.config.CPU_FEATURES or "")
+    return f"{name} ({'512' if wide else '256'}-bit vectors, freed memory {'kept' if heap.is_kept() else 'returned'})"
 
 
 def timed(fn: Callable[[], object], repeat: int, warm_up: bool = True) -> tuple[float, float, float]:

@@ -25,7 +25,7 @@ from rich.table import Table
 from rich.text import Text
 from typer.core import TyperGroup
 
-from . import __version__
+from . import __version__, heap
 from ._jit import cache_folder, is_cached
 from .cases import available_papers, cases_for, load_paper
 from .energy import BREAKDOWN_DOC
@@ -327,6 +327,7 @@ def main(
                                                     help="print the version and exit")] = None,  # fmt: skip
 ) -> None:
     """taskenergy: energy models, task-placement maps and their optima."""
+    heap.keep_freed()  # a command may make many maps, sweeps or cycles in this process
 
 
 @app.command()

@@ -40,7 +40,7 @@ import numpy as np
 import xarray as xr
 from pydantic import Field, field_validator
 
-from . import __version__, parallel
+from . import __version__, heap, parallel
 from ._jit import cache_folder
 from .cases import cases_for
 from .cycles import CycleTask, task_energy
@@ -527,6 +527,7 @@ def compute_block(study: Study, region: Region, threads: int | None = None) -> d
     computes its block on 1, its own core); None keeps the process's.  The values do not
     depend on it.
     """
+    heap.keep_freed()  # a worker computes block after block
     indices = list(product(*(range(s.start, s.stop) for s in region)))
     robots: dict[str, RobotModel] = {}
     rows = []
