@@ -177,3 +177,26 @@ def test_our_map_at_the_paper_location(published_reproduction):
             extremum = r.ours[rp.EXTREMUM_VALUE[kind]]
             assert (value >= extremum) if kind != "max" else (value <= extremum)
         assert set(r.at_paper) == {k for k, v in rp.EXTREMUM_VALUE.items() if v in r.paper}
+
+
+def test_a_tie_for_the_extremum_reports_the_first_cell_whatever_the_last_bits():
+    """Two cells equal but for the last bits (another CPU's code sums in another order) tie: the
+    first in the map's order is reported, whichever of them comes out lower; a cell lower by
+    more than the tie tolerance is reported where it is (Par4 Table 5 map e, model notes §8)."""
+    import xarray as xr
+
+    from taskenergy.summary import extrema
+
+    base = np.full((3, 4), 9.0)
+    base[2, 3] = 12.0
+    for later in (np.nextafter(7.5, 0.0), 7.5, np.nextafter(7.5, 9.0)):
+        E = base.copy()
+        E[0, 1], E[1, 2] = 7.5, later
+        ds = xr.Dataset({"energy": (("d", "theta"), E)}, coords={"d": [0.1, 0.2, 0.3], "theta": [0.0, 1.0, 2.0, 3.0]})
+        row = extrema(ds)[0]
+        assert (row["d_min"], row["theta_min"]) == (0.1, 1.0)
+        assert (row["d_max"], row["theta_max"]) == (0.3, 3.0)
+    E = base.copy()
+    E[0, 1], E[1, 2] = 7.5, 7.5 * (1 - 1e-9)
+    row = extrema(xr.Dataset({"energy": (("d", "theta"), E)}, coords={"d": [0.1, 0.2, 0.3], "theta": [0.0, 1.0, 2.0, 3.0]}))[0]
+    assert (row["d_min"], row["theta_min"]) == (0.2, 2.0)

@@ -10,6 +10,22 @@ if TYPE_CHECKING:
     import xarray as xr
 
 
+#: Cells whose values agree with a map's extremum to this relative tolerance tie for it, and the
+#: first of them in the map's order is reported: which of two cells that are equal but for the
+#: last bits of the arithmetic comes out lower depends on the machine code (another CPU's vector
+#: width moved Par4 Table 5 map e's minimum, model notes Par4 §8).  Energies computed by another
+#: order of the same sums differ by ~1e-15; physically distinct cells by far more than 1e-12.
+TIE_RTOL = 1e-12
+
+
+def first_extremum(values: np.ndarray, kind: str) -> tuple[int, ...]:
+    """Index of the minimum (``kind`` "min") or maximum ("max") of ``values`` (any shape, NaN
+    ignored, not all NaN): the first cell in C order within :data:`TIE_RTOL` of it."""
+    best = np.nanmin(values) if kind == "min" else np.nanmax(values)
+    tied = np.abs(values - best) <= TIE_RTOL * np.abs(best)
+    return np.unravel_index(int(np.argmax(tied)), values.shape)
+
+
 def extrema(ds: xr.Dataset, var: str = "energy", panel: str | None = None) -> list[dict[str, Any]]:
     """Location and value of the minimum and maximum of ``ds[var]``, per panel.
 
@@ -24,20 +40,21 @@ def extrema(ds: xr.Dataset, var: str = "energy", panel: str | None = None) -> li
     One dict per panel with the panel coordinate (e.g. ``phi``), ``E_min``,
     ``<dim>_min`` for every other map dimension, the same for the maximum, and
     ``reduction`` = 100 (E_max - E_min) / E_max [%] (Tables 4-6, last column).
-    NaN (infeasible) cells are ignored; an all-NaN panel gives NaN values.
+    NaN (infeasible) cells are ignored; an all-NaN panel gives NaN values.  Of cells that tie
+    for an extremum (:data:`TIE_RTOL`) the first in the map's order is reported.
     """
     da = ds[var]
     panels = [da.isel({panel: i}) for i in range(da.sizes[panel])] if panel else [da]
     rows = []
     for sub in panels:
         row: dict[str, Any] = {panel: float(sub[panel])} if panel else {}
-        for kind, pick in (("min", np.nanargmin), ("max", np.nanargmax)):
+        for kind in ("min", "max"):
             values = sub.values
             if np.all(np.isnan(values)):
                 row[f"E_{kind}"] = np.nan
                 row.update({f"{dim}_{kind}": np.nan for dim in sub.dims})
                 continue
-            idx = np.unravel_index(pick(values), values.shape)
+            idx = first_extremum(values, kind)
             row[f"E_{kind}"] = float(values[idx])
             for dim, i in zip(sub.dims, idx):
                 row[f"{dim}_{kind}"] = float(sub[dim][i])
