@@ -8,8 +8,10 @@ between them, and beside it the machine's own ceiling for that ratio: as many
 processes as threads, started together, each running the one-thread map, their
 speeds summed relative to one process alone (no GIL, nothing shared; median and
 range of 5, :func:`copies_ceiling`); then the maps with samples chosen by
-``rtol=1e-3`` against the paper's fixed counts (timed on the same grids), with
-their largest error on a 40 x 40 grid against a 10,000-sample reference.  The compile time is measured in a fresh
+``rtol=1e-3`` against the paper's fixed counts and against the fewest fixed
+samples of :data:`LADDER` that meet 1e-3 (which only a reference computed
+beforehand can tell; timed on the same grids), with their largest error on a
+40 x 40 grid against a 10,000-sample reference.  The compile time is measured in a fresh
 process with an empty numba cache.
 """
 
@@ -24,6 +26,9 @@ from datetime import date
 
 import numpy as np
 from _common import machine, timed_in_turn
+
+#: Fixed sample counts tried, fewest first, for the fewest that meets rtol = 1e-3 on a map.
+LADDER = (25, 50, 75, 100, 150, 200, 300, 400, 600, 800, 1200, 1600, 2400, 3200)
 
 #: name -> (robot, task keywords, placement grid, samples); 100 x 100 placements each.
 SCARA_GRID = dict(d=np.linspace(0.1, 0.7, 100), phi=0.0, theta=np.linspace(0, np.pi, 100), z=-0.1)
@@ -162,26 +167,36 @@ def main() -> None:
                   + ("" if kind else "; machine ceiling {:.2f} ({:.2f}-{:.2f})".format(
                       *copies_ceiling(name, parallel.default_threads(), 10))))
             energy_time = t1
-    print("rtol = 1e-3 against the paper's samples: largest error on a 40 x 40 grid against 10,000 "
+    print("rtol = 1e-3 against the paper's samples and against the fewest fixed samples (of "
+          f"{', '.join(map(str, LADDER))}) that meet 1e-3: largest error on a 40 x 40 grid against 10,000 "
           "samples; time on the 100 x 100 grid, one thread and all threads:")
     for name, (robot_name, _, grid, n) in MAPS.items():
         robot, task = get_robot(robot_name), tasks[name]
         coarse = {k: (np.linspace(v[0], v[-1], 40) if np.size(v) > 1 else v) for k, v in grid.items()}
         reference = energy_map(robot, task.model_copy(update={"n_samples": 10_000}), **coarse)
         scale = np.maximum(np.abs(reference.energy), np.abs(reference.E_c))
+
+        def error(ds) -> float:
+            return max(float(np.nanmax(np.abs(ds[v] - reference[v]) / scale)) for v in ("energy", "E_c", "E_e", "E_r"))
+
+        fewest = next(m for m in LADDER if m >= task.law.min_samples()
+                      and error(energy_map(robot, task.model_copy(update={"n_samples": m}), **coarse)) <= 1e-3)  # fmt: skip
+        runs = {"paper": (task, {}), "rtol": (task, {"rtol": 1e-3}),
+                "fewest": (task.model_copy(update={"n_samples": fewest}), {})}  # fmt: skip
         line = []
         for label, kw in ((f"{n} samples", {}), ("rtol 1e-3", {"rtol": 1e-3})):
             ds = energy_map(robot, task, **coarse, **kw)
-            err = max(float(np.nanmax(np.abs(ds[v] - reference[v]) / scale)) for v in ("energy", "E_c", "E_e", "E_r"))
             chosen = f" (start {ds.attrs['n_samples_start']}, {ds.attrs['n_refined']} of {ds.energy.size} refined)" if kw else ""
-            line.append(f"{label}: largest relative error {err:.2g}{chosen}")
-        print(f"  {name}: " + "; ".join(line))
+            line.append(f"{label}: largest relative error {error(ds):.2g}{chosen}")
+        print(f"  {name}: " + "; ".join(line) + f"; fewest fixed samples within 1e-3: {fewest}")
         for threads in (1, parallel.default_threads()):
-            times = timed_in_turn({label: on_threads(threads, lambda kw=kw: energy_map(robot, task, **grid, **kw))
-                                   for label, kw in (("paper", {}), ("rtol", {"rtol": 1e-3}))}, args.repeat)  # fmt: skip
-            paper, chosen = times["paper"][0], times["rtol"][0]
+            times = timed_in_turn({label: on_threads(threads, lambda t=t, kw=kw: energy_map(robot, t, **grid, **kw))
+                                   for label, (t, kw) in runs.items()}, args.repeat)  # fmt: skip
+            paper, chosen, least = times["paper"][0], times["rtol"][0], times["fewest"][0]
             print(f"    {threads} thread(s): {n} samples {paper:.4f} s, rtol 1e-3 {chosen:.4f} s, "
-                  f"paper time / rtol time {paper / chosen:.2f}")
+                  f"{fewest} samples {least:.4f} s; paper time / rtol time {paper / chosen:.2f}, "
+                  f"{fewest}-sample time / rtol time {least / chosen:.2f}")
+
 
 if __name__ == "__main__":
     main()
