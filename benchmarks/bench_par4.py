@@ -46,9 +46,9 @@ def drivers():
         return feasible
 
     @routine
-    def energy_only(b, w, w2, dr, res, scratch):
+    def energy_only(b, w, w2, dr, res, scratch, n_t):
         for a in range(res[0].shape[0]):
-            _trajectory_energy(b, w, w2, dr, res, scratch, a)
+            _trajectory_energy(b, w, w2, dr, res, scratch, a, n_t)
 
     @routine
     def roots_and_divisions(x, out, repeat):
@@ -86,7 +86,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from taskenergy import get_robot, parallel
-    from taskenergy.pipeline import run_pipeline
+    from taskenergy.pipeline import run_pipeline, vector_padded
     from taskenergy.sweep import Grid, energy_map
     from taskenergy.tasks import SegmentTask
 
@@ -107,7 +107,8 @@ def main() -> None:
     g = Grid.build(**grid)
     placement = g.placement(0, g.size)
     A, B = task.endpoints(*placement)
-    _, s, sd, sdd, w = task.law.sample(n)
+    s, sd, sdd, w = vector_padded(*task.law.sample(n)[1:])  # as the pipeline pads them
+    m = s.size
     every = 100  # the paths of every 100th placement, each run 100 times: as many trajectories as the map
     dc = (B - A)[::every, :, None]
     paths = np.stack([A[::every, :, None] + s * dc, sd * dc, sdd * dc], axis=1)
@@ -119,13 +120,14 @@ def main() -> None:
         "hook alone": lambda: hook(k, paths, every, robot.n_joints),
     }
     one = run_pipeline(robot, task, *(v[:1] for v in placement), history=True)
-    b = np.zeros((6, robot.n_joints, n))  # q, qd, qdd, tau of one trajectory; its torque parts zero
+    b = np.zeros((6, robot.n_joints, m))  # q, qd, qdd, tau of one trajectory; its torque parts zero
     for row, h in enumerate(("q", "qd", "qdd", "tau")):
-        b[row] = one.history[h][0].T
+        b[row, :, :n] = one.history[h][0].T
+    b[:, :, n:] = b[:, :, n - 1 : n]  # the padding: the last sample again
     res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
-    parts["energy alone"] = lambda: energy(b, w, np.zeros(n), dr, res, np.zeros((1, n)))
-    x = 1.0 + np.random.default_rng(0).random((4, n))
-    parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((9, n)), g.size)
+    parts["energy alone"] = lambda: energy(b, w, np.zeros(m), dr, res, np.zeros((1, m)), n)
+    x = 1.0 + np.random.default_rng(0).random((4, m))
+    parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((9, m)), g.size)
     print(f"par4 case1 operational, parts ({g.size} placements x {n} samples):")
     for label, fn in parts.items():
         med, lo, cpu = timed_cpu(fn, args.repeat)

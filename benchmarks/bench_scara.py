@@ -27,7 +27,8 @@ from taskenergy import get_robot, parallel
 from taskenergy._jit import kernel
 from taskenergy.indexes import trajectory_energy_index
 from taskenergy.motion import MotionLaw
-from taskenergy.pipeline import _trajectory_energy, joint_endpoints, joint_line, operational_line, run_segment
+from taskenergy.pipeline import (_trajectory_energy, joint_endpoints, joint_line, operational_line, run_segment,
+                                 vector_padded)
 from taskenergy.robots.base import WORK_ROWS, joint_trajectory, operational_trajectory
 from taskenergy.sweep import Grid, energy_map
 from taskenergy.tasks import SegmentTask
@@ -64,10 +65,11 @@ def _joint_hook(robot, qA, qB, s, sd, sdd, b):
 
 
 @kernel
-def _drives(b, w, w2, dr, res, scratch, n):
-    """The drive chain and integral of one stored trajectory, n times (no breakdown, like a map)."""
+def _drives(b, w, w2, dr, res, scratch, n, n_t):
+    """The drive chain and integral of one stored trajectory of n_t samples (b padded as in the
+    pipeline), n times (no breakdown, like a map)."""
     for _ in range(n):
-        _trajectory_energy(b, w, w2, dr, res, scratch, 0)
+        _trajectory_energy(b, w, w2, dr, res, scratch, 0, n_t)
 
 
 def cpu_seconds(fn: Callable[[], object], repeat: int) -> float:
@@ -93,9 +95,9 @@ def main() -> None:
     per = 1e6 / (n * N_SAMPLES)  # ms -> ns per placement-sample
     for space in ("operational", "joint"):
         task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=N_SAMPLES, space=space)
-        _, s, sd, sdd, w = task.law.sample(N_SAMPLES)
+        s, sd, sdd, w = vector_padded(*task.law.sample(N_SAMPLES)[1:])  # as the pipeline pads them
         A, B = task.endpoints(*grid.placement(0, n))
-        b = np.zeros((6, 3, N_SAMPLES))
+        b = np.zeros((6, 3, s.size))
         if space == "operational":
             hook = lambda: _operational_hook(k, A, B, s, sd, sdd, b)  # noqa: E731
         else:
@@ -103,14 +105,14 @@ def main() -> None:
             hook = lambda: _joint_hook(k, qA, qB, s, sd, sdd, b)  # noqa: E731
         feasible = hook()
         res = tuple(np.zeros((1, m)) for m in (3, 3, 3, 2, 0, 3, 3, 3, 4))
-        scratch = np.zeros((3, N_SAMPLES))
+        scratch = np.zeros((3, s.size))
         rows = {
             "energy_map": lambda: energy_map(robot, task, **GRID),
             "TEI map": lambda: energy_map(robot, task, **GRID, energy=False, tei=True),
             "run_segment": lambda: run_segment(robot, task, A, B),
             "trajectory_energy_index": lambda: trajectory_energy_index(robot, task, A, B),
             "hook alone": hook,
-            "drives alone": lambda: _drives(b, w, np.zeros(N_SAMPLES), dr, res, scratch, feasible),
+            "drives alone": lambda: _drives(b, w, np.zeros(s.size), dr, res, scratch, feasible, N_SAMPLES),
             "end points (Python)": lambda: task.endpoints(*grid.placement(0, n)),
         }
         print(f"scara poly3 {space}, 100x100x{N_SAMPLES}, {feasible} feasible: wall median, CPU least")

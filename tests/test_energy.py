@@ -173,3 +173,39 @@ def test_peak_by_bits_orders_magnitudes():
     x = rng.standard_normal(1000) * 10.0 ** rng.integers(-300, 300, 1000)
     for row in (x, -np.abs(x), np.array([-0.0, 0.0]), np.array([3.0, -np.inf, 1.0]), np.append(x, np.nan)):
         assert np.array_equal(peak(row), np.max(np.abs(row)), equal_nan=True)
+
+
+@pytest.mark.parametrize("robot_name, space", [("par4", "operational"), ("scara", "operational"), ("scara", "joint")])
+def test_the_vector_padding_changes_no_result(robot_factory, monkeypatch, robot_name, space):
+    """The kernels see the samples padded to whole vectors, the last sample repeated with weight 0
+    (:func:`taskenergy.pipeline.vector_padded`): every energy, breakdown term, coarse sum, peak,
+    history and TEI is what the samples unpadded give, to the last bits that the order of the
+    sums leaves (1e-12); the one-sided limits at the end (Coulomb friction, gearbox direction)
+    stay at the true last sample."""
+    from taskenergy import pipeline
+    from taskenergy.indexes import trajectory_energy_index
+    from taskenergy.pipeline import run_segment
+
+    robot = robot_factory(robot_name)()
+    law = MotionLaw(kind="poly3", T=0.8) if robot_name == "scara" else MotionLaw(T=0.15)
+    z = -0.1 if robot_name == "scara" else -0.85
+    A, B = segment_endpoints(np.linspace(0.3, 0.55, 5), 0.3, np.linspace(0.2, 2.8, 5), z, 0.2)
+    for n in (law.embedded_samples(79), law.embedded_samples(150)):
+        task = SegmentTask(L=0.2, law=law, n_samples=n, space=space)
+        runs = {}
+        for multiple in (1, pipeline.VECTOR_SAMPLES):
+            monkeypatch.setattr(pipeline, "VECTOR_SAMPLES", multiple)
+            res = run_segment(robot, task, A, B, history=True, coarse=True)
+            runs[multiple] = (res, trajectory_energy_index(robot, task, A, B)[0])
+        (plain, tei_plain), (padded, tei_padded) = runs.values()
+        assert n % pipeline.VECTOR_SAMPLES != 0  # the counts here need padding
+        assert plain.energy.feasible.all()
+        for name in ("E_c", "E_e", "E_r", "E_bus_c", "E_bus_r", "tau_sq", "coarse", "peak_torque", "peak_current"):
+            np.testing.assert_allclose(getattr(padded.energy, name), getattr(plain.energy, name), rtol=1e-12, atol=1e-12,
+                                       err_msg=name)  # fmt: skip
+        for term, value in plain.energy.breakdown.items():
+            np.testing.assert_allclose(padded.energy.breakdown[term], value, rtol=1e-12, atol=1e-12, err_msg=term)
+        for name, value in plain.history.items():
+            assert padded.history[name].shape == value.shape == (5, n) + value.shape[2:]
+            np.testing.assert_allclose(padded.history[name], value, rtol=1e-12, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(tei_padded, tei_plain, rtol=1e-12)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ._jit import entry, kernel
 from .parallel import for_blocks
-from .pipeline import joint_endpoints, joint_line
+from .pipeline import joint_endpoints, joint_line, vector_padded
 from .robots.base import AUX_ROWS, WORK_ROWS, RobotModel, lei_square, motion_inertia, task_inertia
 from .tasks import SegmentTask
 
@@ -133,6 +133,7 @@ def trajectory_energy_index(
     Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
     """
     _, s, sd, sdd, w = task.law.sample(task.n_samples)
+    s, sd, sdd, w = vector_padded(s, sd, sdd, w)
     n = A.shape[0]
     tei = np.empty(n)
     ok = np.zeros(n, dtype=np.bool_)

@@ -40,6 +40,29 @@ N_PARTS = len(BREAKDOWN_TERMS) - 1
 #: Names of the per-sample histories, in the order of the ``hist`` axis.
 HISTORY = ("q", "qd", "qdd", "tau", "current", "power")
 
+#: The kernels' loops over time samples run whole vectors of this many samples (8 float64 in a
+#: 512-bit register, two 256-bit ones) and leave the rest to scalar code, one sample at a time:
+#: a SCARA operational trajectory of 199 samples cost 7.2 ns a sample, one of 200 5.5 ns, Par4
+#: Case 1 150 samples 36.8 ns, 152 samples 33.6 (2026-12-17).  So the kernels see the samples
+#: padded to a multiple of it (:func:`vector_padded`).
+VECTOR_SAMPLES = 8
+
+
+def vector_padded(s: np.ndarray, sd: np.ndarray, sdd: np.ndarray, *weights: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The law's samples s, sd, sdd (n,) and quadrature ``weights`` (each (n,)) padded to the next
+    multiple of :data:`VECTOR_SAMPLES` (m,): the last sample repeated, with weight 0.
+
+    A padded sample is the end point again, so the kernels compute for it what they compute for
+    the last sample (the same reach, singularity and peaks) and add nothing to any integral;
+    what depends on the count of samples (the one-sided limits at the end, the histories) takes
+    the true n (:func:`_trajectory_energy`).
+    """
+    m = -(-s.size // VECTOR_SAMPLES) * VECTOR_SAMPLES - s.size
+    if m == 0:
+        return (s, sd, sdd, *weights)
+    ends = tuple(np.concatenate((x, np.full(m, x[-1]))) for x in (s, sd, sdd))
+    return ends + tuple(np.concatenate((w, np.zeros(m))) for w in weights)
+
 
 @routine
 def _mark_infeasible(res, hist, pos, a):
@@ -125,11 +148,12 @@ def _limit_at_rest(b, j, k, nb, nb2, Kr):
 
 
 @routine
-def _trajectory_energy(b, w, w2, dr, res, scratch, a):
+def _trajectory_energy(b, w, w2, dr, res, scratch, a, n_t):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
 
-    b : (6, n_joints, n) joint histories from the robot hook; w : (n,)
-    trapezoidal weights; w2 : (n,) those of every other node (twice the step,
+    b : (6, n_joints, m) joint histories from the robot hook, of which the first ``n_t`` are the
+    trajectory's samples and the rest its last sample again (:func:`vector_padded`); w : (m,)
+    trapezoidal weights (0 beyond n_t); w2 : (m,) those of every other node (twice the step,
     :meth:`MotionLaw.coarse_weights`, or zeros), for the error estimate;
     dr : drive constants (K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e,
     R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus, parts,
@@ -144,8 +168,8 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
     """
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, coarse = res
-    n_j, n_t = b.shape[1], b.shape[2]
-    bus = scratch[0, :n_t]
+    n_j, n_m = b.shape[1], b.shape[2]
+    bus = scratch[0, :n_m]
     breakdown = parts.shape[1] > 0
     ec2 = er2 = 0.0
     for m in range(parts.shape[1]):
@@ -166,7 +190,9 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
                 b[3, j, k] = held[e][1] - held[e][2] + tau_f_lim
                 b[5, j, k] = tau_f_lim
                 b[1, j, k] = qd_lim
-        for k in range(n_t):
+        for k in range(n_t, n_m):  # the padding repeats the last sample as it enters (its weight is 0)
+            b[1, j, k], b[3, j, k], b[5, j, k] = b[1, j, n_t - 1], b[3, j, n_t - 1], b[5, j, n_t - 1]
+        for k in range(n_m):
             wk = w[k]
             P, P_c, P_r, _, _, _, _, _, _, _, rigid_sq, i = _integrands(b, j, k, c)
             ec += wk * P_c
@@ -180,7 +206,7 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
             top_i = max(top_i, magnitude_bits(i))
         if breakdown:  # a loop of its own: 7 more sums in the loop above slowed a SCARA map by 12 %
             s0 = s1 = s2 = s3 = s4 = s5 = s6 = 0.0  # copper .. emf, in registers (not parts[a, m])
-            for k in range(n_t):
+            for k in range(n_m):
                 wk = w[k]
                 _, _, _, t0, t1, t2, t3, t4, t5, t6, _, _ = _integrands(b, j, k, c)
                 s0 += wk * t0
@@ -209,7 +235,7 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
         peak_tau[a, j] = bits_value(top_tau)
         peak_i[a, j] = bits_value(top_i)
     bus_c = bus_r = bus_c2 = bus_r2 = 0.0
-    for k in range(n_t):
+    for k in range(n_m):
         bus_c += w[k] * max(bus[k], 0.0)
         bus_r += w[k] * max(-bus[k], 0.0)
         bus_c2 += w2[k] * max(bus[k], 0.0)
@@ -224,19 +250,20 @@ def _trajectory_energy(b, w, w2, dr, res, scratch, a):
 
 @kernel
 def _copy_rows(src, dst):
-    """dst[:] = src for (m, n) arrays, element by element: an array assignment compiles numba's
-    shape-mismatch error message, seconds of first-run compile for one copy."""
-    for i in range(src.shape[0]):
-        for k in range(src.shape[1]):
+    """dst[:] = src[:, :n] for dst (m, n), src (m, >= n), element by element: an array assignment
+    compiles numba's shape-mismatch error message, seconds of first-run compile for one copy."""
+    for i in range(dst.shape[0]):
+        for k in range(dst.shape[1]):
             dst[i, k] = src[i, k]
 
 
 @routine
 def _store_history(b, dr, hist, a):
-    """Per-sample histories of placement ``a``: q, qd, qdd, tau from the hook; current and power."""
+    """Per-sample histories of placement ``a``: q, qd, qdd, tau from the hook; current and power
+    (the first hist.shape[1] samples of b: not its padding)."""
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
     for j in range(b.shape[1]):
-        for k in range(b.shape[2]):
+        for k in range(hist.shape[1]):
             P, i, _, _, _, _, _ = sample_power(
                 b[1, j, k], b[2, j, k], b[3, j, k], K_r[j], eta_r[j], gear_printed[j], I_m[j], f_v[j], f_s[j],
                 K_t[j], K_e[j], R[j], eta_d[j], regen[j],
@@ -265,7 +292,7 @@ def operational_line(
 
 @entry
 @kernel
-def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
+def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
     n_p, n_j, n_t = A.shape[0], res[0].shape[1], s.shape[0]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
@@ -278,7 +305,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, w2, dr, res, scratch, a)
+        _trajectory_energy(b, w, w2, dr, res, scratch, a, n)
         if store:
             _copy_rows(path[0], pos[a])
             _store_history(b, dr, hist, a)
@@ -308,7 +335,7 @@ def joint_line(qA, qB, s, sd, sdd, a, path):
 
 @entry
 @kernel
-def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
+def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
     n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
@@ -321,7 +348,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, w2, dr, res, scratch, a)
+        _trajectory_energy(b, w, w2, dr, res, scratch, a, n)
         if store:
             _copy_rows(p, pos[a])
             _store_history(b, dr, hist, a)
@@ -333,7 +360,7 @@ def _prebuild_routines(w, w2, dr, res, hist, pos) -> None:
     a first run only).  b (6, n_joints, n) and scratch (1, n) are the kernels' own C arrays."""
     b, scratch, a = types.float64[:, :, ::1], types.float64[:, ::1], types.intp
     w, w2, dr, res, hist, pos = (typeof(v) for v in (w, w2, dr, res, hist, pos))
-    prebuild(_trajectory_energy, (b, w, w2, dr, res, scratch, a))
+    prebuild(_trajectory_energy, (b, w, w2, dr, res, scratch, a, types.int64))
     prebuild(_store_history, (b, dr, hist, a))
     prebuild(_mark_infeasible, (res, hist, pos, a))
 
@@ -395,6 +422,7 @@ def run_segment(
     """
     t, s, sd, sdd, w = task.law.sample(task.n_samples)
     w2 = task.law.coarse_weights(task.n_samples) if coarse else np.zeros(t.size)
+    s, sd, sdd, w, w2 = vector_padded(s, sd, sdd, w, w2)
     n, n_j = A.shape[0], robot.n_joints
     E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))
     E_bus, parts = np.zeros((n, 2)), np.zeros((n, N_PARTS if breakdown else 0))
@@ -413,7 +441,7 @@ def run_segment(
 
     def block(rows: slice) -> None:  # the end points' inverse kinematics too runs in the block's thread
         start, end = joint_endpoints(robot, A[rows], B[rows]) if joint else (A[rows], B[rows])
-        compiled(k, start, end, s, sd, sdd, w, w2, dr, tuple(r[rows] for r in res), ok[rows], hist[rows],
+        compiled(k, start, end, s, sd, sdd, w, w2, t.size, dr, tuple(r[rows] for r in res), ok[rows], hist[rows],
                  pos[rows])  # fmt: skip
 
     for_blocks(n, block, t.size)
