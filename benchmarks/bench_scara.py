@@ -6,8 +6,10 @@ planning space: the whole ``energy_map`` and TEI map (energy=False,
 tei=True); ``run_segment`` and ``trajectory_energy_index`` on the same end
 points (the compiled kernels plus their Python set-up); the robot hook alone
 (path + dynamics, no drives); the drive chain and integral alone
-(``_trajectory_energy`` on one stored trajectory, repeated); and the Python
-around the kernels (end points, xarray).  Each row: the median wall time
+(``_trajectory_energy`` on one stored trajectory, repeated); the Python
+around the kernels (end points, xarray); and in joint space the TEI's
+arithmetic alone (its sin/cos, mass matrix, division and square root per
+sample: what a TEI map cannot go below).  Each row: the median wall time
 and the least thread CPU time [ms] (the CPU time does not count the waits
 of a shared machine), and CPU ns per placement-sample (the drive chain: per
 feasible placement-sample).
@@ -30,6 +32,8 @@ from taskenergy.motion import MotionLaw
 from taskenergy.pipeline import (_trajectory_energy, joint_endpoints, joint_line, operational_line, run_segment,
                                  vector_padded)
 from taskenergy.robots.base import WORK_ROWS, joint_trajectory, operational_trajectory
+from taskenergy.robots.scara import mass_matrix
+from taskenergy.sincos import sincos
 from taskenergy.sweep import Grid, energy_map
 from taskenergy.tasks import SegmentTask
 
@@ -70,6 +74,23 @@ def _drives(b, w, w2, dr, res, scratch, n, n_t):
     pipeline), n times (no breakdown, like a map)."""
     for _ in range(n):
         _trajectory_energy(b, w, w2, dr, res, scratch, 0, n_t)
+
+
+@kernel
+def _tei_arithmetic(k, qA, qB, s, w, out):
+    """The joint-space TEI's arithmetic alone (:func:`~taskenergy.robots.scara.scara_motion_inertia`
+    and the time mean): per sample the sin/cos polynomial of theta_2, the mass matrix, one
+    division and one square root, nothing stored, no path, no checks."""
+    for a in range(qA.shape[0]):
+        d1, d2 = qB[a, 0] - qA[a, 0], qB[a, 1] - qA[a, 1]
+        d12 = d1 + d2
+        acc = 0.0
+        for t in range(s.shape[0]):
+            _, c2 = sincos(qA[a, 1] + s[t] * d2)
+            M11, M12, M22, _ = mass_matrix(c2, k.A11, k.A12, k.A22, k.A33, k.B)
+            speed2 = k.a1 * k.a1 * d1 * d1 + k.a2 * k.a2 * d12 * d12 + 2.0 * k.a1 * k.a2 * c2 * d1 * d12
+            acc += w[t] * np.sqrt((M11 * d1 * d1 + 2.0 * M12 * d1 * d2 + M22 * d2 * d2) / speed2)
+        out[a] = acc
 
 
 def cpu_seconds(fn: Callable[[], object], repeat: int) -> float:
@@ -115,6 +136,8 @@ def main() -> None:
             "drives alone": lambda: _drives(b, w, np.zeros(s.size), dr, res, scratch, feasible, N_SAMPLES),
             "end points (Python)": lambda: task.endpoints(*grid.placement(0, n)),
         }
+        if space == "joint":
+            rows["TEI arithmetic alone"] = lambda: _tei_arithmetic(k, qA, qB, s, w, np.empty(n))
         print(f"scara poly3 {space}, 100x100x{N_SAMPLES}, {feasible} feasible: wall median, CPU least")
         cpu = {}
         for name, fn in rows.items():
