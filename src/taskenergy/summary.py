@@ -22,7 +22,8 @@ def first_extremum(values: np.ndarray, kind: str) -> tuple[int, ...]:
     """Index of the minimum (``kind`` "min") or maximum ("max") of ``values`` (any shape, NaN
     ignored, not all NaN): the first cell in C order within :data:`TIE_RTOL` of it."""
     best = np.nanmin(values) if kind == "min" else np.nanmax(values)
-    tied = np.abs(values - best) <= TIE_RTOL * np.abs(best)
+    with np.errstate(invalid="ignore"):  # inf - inf: an infinite extremum ties by ==
+        tied = (values == best) | (np.abs(values - best) <= TIE_RTOL * np.abs(best))
     return np.unravel_index(int(np.argmax(tied)), values.shape)
 
 
