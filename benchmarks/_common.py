@@ -11,7 +11,6 @@ import subprocess
 import time
 from collections.abc import Callable
 
-import numba
 from taskenergy import heap
 
 heap.keep_freed()
@@ -19,7 +18,7 @@ heap.keep_freed()
 
 def machine() -> str:
     """CPU model name from ``lscpu`` ("unknown" if it cannot be read), the vectors the kernels
-    prefer (:func:`taskenergy._jit.vector_features`) and whether freed memory is kept."""
+    prefer (:data:`taskenergy._jit.WIDE_VECTORS`) and whether freed memory is kept."""
     name = "unknown"
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
@@ -28,9 +27,8 @@ def machine() -> str:
     for line in out.splitlines():
         if line.startswith("Model name:"):
             name = line.split(":", 1)[1].strip()
-    import taskenergy._jit  # noqa: F401  (sets the CPU features)
+    from taskenergy._jit import WIDE_VECTORS as wide
 
-    wide = "-prefer-256-bit" in (numba.config.CPU_FEATURES or "")
     return f"{name} ({'512' if wide else '256'}-bit vectors, freed memory {'kept' if heap.is_kept() else 'returned'})"
 
 

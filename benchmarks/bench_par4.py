@@ -46,9 +46,9 @@ def drivers():
         return feasible
 
     @routine
-    def energy_only(b, w, w2, dr, res, scratch, n_t):
+    def energy_only(robot, b, w, w2, dr, res, scratch, n_t):
         for a in range(res[0].shape[0]):
-            _trajectory_energy(b, w, w2, dr, res, scratch, a, n_t)
+            _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t)
 
     @routine
     def roots_and_divisions(x, out, repeat):
@@ -125,7 +125,7 @@ def main() -> None:
         b[row, :, :n] = one.history[h][0].T
     b[:, :, n:] = b[:, :, n - 1 : n]  # the padding: the last sample again
     res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
-    parts["energy alone"] = lambda: energy(b, w, np.zeros(m), dr, res, np.zeros((1, m)), n)
+    parts["energy alone"] = lambda: energy(k, b, w, np.zeros(m), dr, res, np.zeros((1, m)), n)
     x = 1.0 + np.random.default_rng(0).random((4, m))
     parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((9, m)), g.size)
     print(f"par4 case1 operational, parts ({g.size} placements x {n} samples):")

@@ -69,11 +69,11 @@ def _joint_hook(robot, qA, qB, s, sd, sdd, b):
 
 
 @kernel
-def _drives(b, w, w2, dr, res, scratch, n, n_t):
+def _drives(robot, b, w, w2, dr, res, scratch, n, n_t):
     """The drive chain and integral of one stored trajectory of n_t samples (b padded as in the
     pipeline), n times (no breakdown, like a map)."""
     for _ in range(n):
-        _trajectory_energy(b, w, w2, dr, res, scratch, 0, n_t)
+        _trajectory_energy(robot, b, w, w2, dr, res, scratch, 0, n_t)
 
 
 @kernel
@@ -133,7 +133,7 @@ def main() -> None:
             "run_segment": lambda: run_segment(robot, task, A, B),
             "trajectory_energy_index": lambda: trajectory_energy_index(robot, task, A, B),
             "hook alone": hook,
-            "drives alone": lambda: _drives(b, w, np.zeros(s.size), dr, res, scratch, feasible, N_SAMPLES),
+            "drives alone": lambda: _drives(k, b, w, np.zeros(s.size), dr, res, scratch, feasible, N_SAMPLES),
             "end points (Python)": lambda: task.endpoints(*grid.placement(0, n)),
         }
         if space == "joint":

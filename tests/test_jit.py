@@ -57,9 +57,10 @@ def test_a_compiling_and_a_loading_process_get_the_same_bits(tmp_path):
     assert np.isfinite(first).sum() > 1000
     assert np.array_equal(first, later, equal_nan=True)
     # the routines compiled ahead (pipeline._prebuild_routines) had the types the kernels call
-    # them with: one compiled version each in the cache, not a second from the kernels' compile
-    for routine in ("_trajectory_energy", "_store_history", "_mark_infeasible"):
-        assert len(list((tmp_path / "cache").rglob(f"pipeline.{routine}-*.nbc"))) == 1, routine
+    # them with: one compiled version each in the cache (the drive chain one per robot kind, for
+    # its vector width), not a second from the kernels' compile
+    for routine, versions in (("_trajectory_energy", 3), ("_store_history", 1), ("_mark_infeasible", 1)):
+        assert len(list((tmp_path / "cache").rglob(f"pipeline.{routine}-*.nbc"))) == versions, routine
 
 
 def test_threads_that_ask_for_work_ahead_at_once_start_one_builder(monkeypatch, tmp_path):
@@ -110,26 +111,39 @@ def test_threads_that_ask_for_work_ahead_at_once_start_one_builder(monkeypatch, 
 def test_wide_vectors_only_on_cpus_that_run_them_at_full_clock():
     """512-bit vectors are preferred on an Ice Lake or later Intel CPU with AVX-512F (and AMD
     Zen 4, 5), never on Skylake-SP, whose clock drops under them, nor on a CPU without AVX-512F."""
-    from taskenergy._jit import vector_features
+    from taskenergy._jit import wide_vectors
 
     avx512 = "+avx2,+avx512f,+avx512vl,+fma"
-    assert vector_features("rocketlake", avx512) == avx512 + ",-prefer-256-bit"
-    assert vector_features("znver4", avx512).endswith(",-prefer-256-bit")
-    assert vector_features("skylake-avx512", avx512) is None
-    assert vector_features("cascadelake", avx512) is None
-    assert vector_features("rocketlake", "+avx2,-avx512f,+avx512fp16,+fma") is None  # fp16 is not F
+    assert wide_vectors("rocketlake", avx512) and wide_vectors("znver4", avx512)
+    assert not wide_vectors("skylake-avx512", avx512) and not wide_vectors("cascadelake", avx512)
+    assert not wide_vectors("rocketlake", "+avx2,-avx512f,+avx512fp16,+fma")  # fp16 is not F
 
 
-def test_the_kernels_compile_for_the_chosen_features():
-    """numba's target machine (and so its disk cache's key) has the features the policy chose for
-    this host, unless the user named them (``NUMBA_CPU_FEATURES``)."""
-    import llvmlite.binding as llvm
+def test_wide_vectors_are_the_kernels_own():
+    """Where the host prefers them, a loop of taskenergy's code runs 8 doubles per instruction
+    (zmm registers), one of the serial arms' modules keeps LLVM's 4 (no zmm), and numba's
+    process-wide CPU settings are left as they were (other code a process compiles keeps them)."""
     import numba
-    from numba.core.codegen import get_host_cpu_features
-    from numba.core.registry import cpu_target
+    import numpy as np
+    from numba import njit
 
-    from taskenergy._jit import vector_features
+    import taskenergy.robots.serial  # noqa: F401  (the module the narrow loop claims)
+    from taskenergy import _jit
 
-    chosen = os.environ.get("NUMBA_CPU_FEATURES") or vector_features(llvm.get_host_cpu_name(), get_host_cpu_features())
-    assert numba.config.CPU_FEATURES == chosen
-    assert cpu_target.target_context.codegen()._tm_features == (chosen or get_host_cpu_features())
+    def loop(x, out):
+        for k in range(x.shape[0]):
+            out[k] = 2.0 * x[k] + 1.0
+
+    def narrow_loop(x, out):
+        for k in range(x.shape[0]):
+            out[k] = 2.0 * x[k] + 1.0
+
+    narrow_loop.__module__ = "taskenergy.robots.serial"  # numba takes the module from the function
+    asm = {}
+    for f in (loop, narrow_loop):
+        compiled = njit(pipeline_class=_jit._KernelCompiler)(f)
+        compiled(np.ones(64), np.empty(64))
+        asm[f.__name__] = compiled.inspect_asm(compiled.signatures[0])
+    assert numba.config.CPU_FEATURES == (os.environ.get("NUMBA_CPU_FEATURES") or None)
+    assert ("%zmm" in asm["loop"]) == _jit.WIDE_VECTORS
+    assert "%ymm" in asm["narrow_loop"] and "%zmm" not in asm["narrow_loop"]

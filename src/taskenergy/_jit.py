@@ -27,6 +27,7 @@ import importlib
 import os
 import pickle
 import queue
+import re
 import subprocess
 import sys
 import threading
@@ -35,6 +36,7 @@ from pathlib import Path
 import llvmlite.binding as llvm
 import numba
 from numba import njit
+from numba.core import cgutils
 from numba.core.codegen import JITCodeLibrary
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import LoweringPass, register_pass
@@ -86,57 +88,131 @@ WIDE_VECTOR_CPUS = frozenset({
     "emeraldrapids", "graniterapids", "graniterapids-d", "diamondrapids", "znver4", "znver5",
 })  # fmt: skip
 
+#: Modules whose loops run over a few joints, not over time samples: 8-wide vectors fit them
+#: worse than 4-wide ones (a UR5 map 1.05-1.10x the time with 512-bit vectors, 2026-12-17), so
+#: their code keeps LLVM's preference.
+NARROW_MODULES = ("taskenergy.robots.chain", "taskenergy.robots.serial")
 
-def vector_features(cpu: str, features: str) -> str | None:
-    """The CPU features to compile for on CPU ``cpu`` (LLVM's name) with ``features`` (LLVM's
-    "+avx2,-sse4a,..." list): with 512-bit vectors preferred on a CPU of
-    :data:`WIDE_VECTOR_CPUS` that has AVX-512F, else None (numba's default).
+
+def wide_vectors(cpu: str, features: str) -> bool:
+    """Whether the kernels prefer 512-bit vectors on CPU ``cpu`` (LLVM's name) with ``features``
+    (LLVM's "+avx2,-sse4a,..." list): on a CPU of :data:`WIDE_VECTOR_CPUS` that has AVX-512F.
 
     Measured on a Rocket Lake KVM guest, one thread (2026-12-17, docs/model-notes.md): the
     SCARA operational hook 7.2 -> 5.4 ms, its drive chain 4.9 -> 4.2 ms, its map 17.2 -> 15.6
     ms; the Par4 map within the noise.
     """
-    if cpu not in WIDE_VECTOR_CPUS or "+avx512f" not in features.split(","):
-        return None
-    return features + ",-prefer-256-bit"
+    return cpu in WIDE_VECTOR_CPUS and "+avx512f" in features.split(",")
 
 
-def _prefer_wide_vectors() -> None:
-    """Compile for :func:`vector_features` unless the user chose the CPU (``NUMBA_CPU_NAME``,
-    ``NUMBA_CPU_FEATURES``).  It takes effect if no numba function was compiled before in this
-    process (numba fixes its target machine then); the disk cache keys code on the features."""
+def _host_wide_vectors() -> bool:
+    """:func:`wide_vectors` for the CPU numba compiles for (``NUMBA_CPU_NAME`` and
+    ``NUMBA_CPU_FEATURES`` if the user set them, else this host)."""
     from numba.core.codegen import get_host_cpu_features
 
-    if numba.config.CPU_NAME is None and numba.config.CPU_FEATURES is None:
-        numba.config.CPU_FEATURES = vector_features(llvm.get_host_cpu_name(), get_host_cpu_features())
+    cpu = numba.config.CPU_NAME or llvm.get_host_cpu_name()
+    return wide_vectors(cpu, numba.config.CPU_FEATURES or get_host_cpu_features())
 
 
-_prefer_wide_vectors()
+#: Whether this process compiles the kernels for 512-bit vectors (:class:`_KernelLibrary`).
+WIDE_VECTORS = _host_wide_vectors()
+
+_DEFINE = re.compile(r"^(define [^\n]*)$", re.MULTILINE)
+
+
+class _KernelLibrary(JITCodeLibrary):
+    """The machine code of a taskenergy function: its functions prefer 512-bit vectors where
+    :data:`WIDE_VECTORS` (LLVM's ``"prefer-vector-width"`` function attribute, which overrides the
+    CPU's tuning for that function alone), except the code of :data:`NARROW_MODULES`.
+
+    Per function, not for the process (numba's ``CPU_FEATURES``): other code a user's process
+    compiles with numba keeps numba's defaults, and so do the serial arms.
+    """
+
+    def __init__(self, codegen, name, wide):
+        super().__init__(codegen, name)
+        self._wide = wide
+
+    def add_ir_module(self, ir_module):
+        if not self._wide:
+            return super().add_ir_module(ir_module)
+        # numba's own add_ir_module, with the attribute written into each definition's line
+        text = _DEFINE.sub(r'\1 "prefer-vector-width"="512"', cgutils.normalize_ir_text(str(ir_module)))
+        module = llvm.parse_assembly(text)
+        module.name = ir_module.name
+        module.verify()
+        self.add_llvm_module(module)
+
+
+def _is_narrow(state) -> bool:
+    """Whether the function the compile state holds is code of :data:`NARROW_MODULES`, or is
+    compiled for an argument whose type is (a serial arm's kernel parameters: the kernel's
+    final optimisation inlines that arm's code into it and vectorises it again)."""
+    classes = (getattr(t, "instance_class", None) for t in state.args)
+    modules = [state.func_id.modname] + [getattr(c, "__module__", "") for c in classes]
+    return any(m.startswith(NARROW_MODULES) for m in modules)
+
+
+def _library(state, cls):
+    """A :class:`_KernelLibrary` (or ``cls``, a subclass) for the function the compile state holds."""
+    library = cls(state.targetctx.codegen(), state.func_id.func_qualname, WIDE_VECTORS and not _is_narrow(state))
+    library.enable_object_caching()
+    return library
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
+class _KernelCode(LoweringPass):
+    """Lower the function into a :class:`_KernelLibrary` (numba's lowering uses the library it
+    finds in the compile state)."""
+
+    _name = "taskenergy_kernel_code"
+
+    def __init__(self):  # numba's passes declare it abstract
+        LoweringPass.__init__(self)
+
+    def run_pass(self, state):
+        if state.library is None:
+            state.library = _library(state, _KernelLibrary)
+        return False  # the IR is untouched
+
+
+class _KernelCompiler(CompilerBase):
+    """numba's nopython pipeline, lowering into a :class:`_KernelLibrary`."""
+
+    def define_pipelines(self):
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_KernelCode, AnnotateTypes)
+        pm.finalize()
+        return [pm]
+
 
 _FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
 
-kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath=_FASTMATH)
+kernel = njit(cache=True, error_model="numpy", nogil=True, inline="always", fastmath=_FASTMATH,
+              pipeline_class=_KernelCompiler)
 
 #: The same policy without numba-level inlining, for large per-trajectory
 #: routines (the serial-arm hooks): inlining them into every caller's IR
 #: multiplies compile time for a call that happens once per trajectory.
-routine = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH)
+routine = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH, pipeline_class=_KernelCompiler)
 
 #: The same as ``routine`` without numba's reference counting (its runtime, NRT), for loops that
 #: allocate nothing: every array they touch belongs to the caller, which outlives the call, so no
 #: reference needs counting.  Numba otherwise emits an atomic incref/decref pair per array read
 #: from a tuple field, and its pruner keeps them inside branches: half of the serial-arm
 #: operational hook's time (2165 -> 1263 ns per UR5 sample, 2026-12-16).
-uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH, _nrt=False)
+uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH, _nrt=False,
+                 pipeline_class=_KernelCompiler)
 
 
 class _NoAliasCompiler(CompilerBase):
     """numba's nopython pipeline with every pointer argument marked ``noalias`` (numba's own
-    ``noalias`` flag, which its decorators do not expose)."""
+    ``noalias`` flag, which its decorators do not expose), lowering into a :class:`_KernelLibrary`."""
 
     def define_pipelines(self):
         self.state.flags.noalias = True
         pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_KernelCode, AnnotateTypes)
         pm.finalize()
         return [pm]
 
@@ -161,7 +237,7 @@ FORWARD_OPTIONS = {"cache": True, "error_model": "numpy"}
 # Kernels called from Python: their callees private to them
 # --------------------------------------------------------------------------
 
-class _PrivateCalleesLibrary(JITCodeLibrary):
+class _PrivateCalleesLibrary(_KernelLibrary):
     """The machine code of an entry, with the functions it calls made private to it.
 
     Numba links the code of every function a kernel calls (a robot's hook, the routines,
@@ -194,8 +270,7 @@ class _PrivateCallees(LoweringPass):
 
     def run_pass(self, state):
         assert state.library is None, "an entry's library is made here, before lowering"
-        state.library = _PrivateCalleesLibrary(state.targetctx.codegen(), state.func_id.func_qualname)
-        state.library.enable_object_caching()
+        state.library = _library(state, _PrivateCalleesLibrary)
         return False  # the IR is untouched
 
 

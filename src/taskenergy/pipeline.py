@@ -148,8 +148,12 @@ def _limit_at_rest(b, j, k, nb, nb2, Kr):
 
 
 @routine
-def _trajectory_energy(b, w, w2, dr, res, scratch, a, n_t):
+def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
+
+    ``robot``, the robot's kernel parameters, is not read: it gives each robot kind its own
+    compiled copy, so that the copy of a serial arm keeps its module's vector width
+    (:data:`taskenergy._jit.NARROW_MODULES`; a UR5 map 1.04-1.05x the time with the 512-bit copy).
 
     b : (6, n_joints, m) joint histories from the robot hook, of which the first ``n_t`` are the
     trajectory's samples and the rest its last sample again (:func:`vector_padded`); w : (m,)
@@ -305,7 +309,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, n, dr, res, ok, hist, po
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, w2, dr, res, scratch, a, n)
+        _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n)
         if store:
             _copy_rows(path[0], pos[a])
             _store_history(b, dr, hist, a)
@@ -348,19 +352,19 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(b, w, w2, dr, res, scratch, a, n)
+        _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n)
         if store:
             _copy_rows(p, pos[a])
             _store_history(b, dr, hist, a)
 
 
-def _prebuild_routines(w, w2, dr, res, hist, pos) -> None:
+def _prebuild_routines(robot, w, w2, dr, res, hist, pos) -> None:
     """Start compiling the per-trajectory routines that both fused kernels call, with the types
     the kernels give them, while the kernel itself compiles (:func:`~taskenergy._jit.prebuild`;
     a first run only).  b (6, n_joints, n) and scratch (1, n) are the kernels' own C arrays."""
     b, scratch, a = types.float64[:, :, ::1], types.float64[:, ::1], types.intp
-    w, w2, dr, res, hist, pos = (typeof(v) for v in (w, w2, dr, res, hist, pos))
-    prebuild(_trajectory_energy, (b, w, w2, dr, res, scratch, a, types.int64))
+    robot, w, w2, dr, res, hist, pos = (typeof(v) for v in (robot, w, w2, dr, res, hist, pos))
+    prebuild(_trajectory_energy, (robot, b, w, w2, dr, res, scratch, a, types.int64))
     prebuild(_store_history, (b, dr, hist, a))
     prebuild(_mark_infeasible, (res, hist, pos, a))
 
@@ -436,7 +440,7 @@ def run_segment(
     k = robot.kernel_params()
     compiled = _joint_kernel if task.space == "joint" else _operational_kernel
     if not compiled.signatures:  # this process has not loaded the kernel yet: it may be a first run
-        _prebuild_routines(w, w2, dr, tuple(r[:0] for r in res), hist, pos)
+        _prebuild_routines(k, w, w2, dr, tuple(r[:0] for r in res), hist, pos)
     joint = task.space == "joint"
 
     def block(rows: slice) -> None:  # the end points' inverse kinematics too runs in the block's thread
