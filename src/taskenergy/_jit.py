@@ -160,31 +160,45 @@ def _library(state, cls):
     return library
 
 
-@register_pass(mutates_CFG=False, analysis_only=False)
-class _KernelCode(LoweringPass):
-    """Lower the function into a :class:`_KernelLibrary` (numba's lowering uses the library it
-    finds in the compile state)."""
+class _OwnLibrary(LoweringPass):
+    """Lower the function into a library of ``library_class`` (numba's lowering uses the library
+    it finds in the compile state)."""
 
-    _name = "taskenergy_kernel_code"
+    library_class: type = _KernelLibrary
 
     def __init__(self):  # numba's passes declare it abstract
         LoweringPass.__init__(self)
 
     def run_pass(self, state):
         if state.library is None:
-            state.library = _library(state, _KernelLibrary)
+            state.library = _library(state, self.library_class)
         return False  # the IR is untouched
 
 
-class _KernelCompiler(CompilerBase):
-    """numba's nopython pipeline, lowering into a :class:`_KernelLibrary`."""
+@register_pass(mutates_CFG=False, analysis_only=False)
+class _KernelCode(_OwnLibrary):
+    _name = "taskenergy_kernel_code"
 
-    def define_pipelines(self):
-        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
-        pm.add_pass_after(_KernelCode, AnnotateTypes)
-        pm.finalize()
-        return [pm]
 
+def _pipeline(lowering: type[LoweringPass], noalias: bool = False) -> type[CompilerBase]:
+    """numba's nopython pipeline with the ``lowering`` pass's library made before lowering and,
+    with ``noalias``, every pointer argument marked ``noalias`` (numba's own flag, which its
+    decorators do not expose)."""
+
+    class Pipeline(CompilerBase):
+        def define_pipelines(self):
+            self.state.flags.noalias = noalias
+            pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+            pm.add_pass_after(lowering, AnnotateTypes)
+            pm.finalize()
+            return [pm]
+
+    Pipeline.__qualname__ = Pipeline.__name__ = f"{lowering.__name__}{'NoAlias' if noalias else ''}Pipeline"
+    return Pipeline
+
+
+#: numba's nopython pipeline, lowering into a :class:`_KernelLibrary`.
+_KernelCompiler = _pipeline(_KernelCode)
 
 _FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
 
@@ -205,16 +219,8 @@ uncounted = njit(cache=True, error_model="numpy", nogil=True, fastmath=_FASTMATH
                  pipeline_class=_KernelCompiler)
 
 
-class _NoAliasCompiler(CompilerBase):
-    """numba's nopython pipeline with every pointer argument marked ``noalias`` (numba's own
-    ``noalias`` flag, which its decorators do not expose), lowering into a :class:`_KernelLibrary`."""
-
-    def define_pipelines(self):
-        self.state.flags.noalias = True
-        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
-        pm.add_pass_after(_KernelCode, AnnotateTypes)
-        pm.finalize()
-        return [pm]
+#: The pipeline of :data:`HOOK_OPTIONS`: every pointer argument ``noalias``, into a :class:`_KernelLibrary`.
+_NoAliasCompiler = _pipeline(_KernelCode, noalias=True)
 
 
 #: The policy of a robot hook whose loops over samples are its own (the ``jit_options`` of its
@@ -259,29 +265,15 @@ class _PrivateCalleesLibrary(_KernelLibrary):
 
 
 @register_pass(mutates_CFG=False, analysis_only=False)
-class _PrivateCallees(LoweringPass):
-    """Lower the entry into a :class:`_PrivateCalleesLibrary` (numba's lowering uses the
-    library it finds in the compile state)."""
+class _PrivateCallees(_OwnLibrary):
+    """Lower the entry into a :class:`_PrivateCalleesLibrary`."""
 
     _name = "taskenergy_private_callees"
-
-    def __init__(self):  # numba's passes declare it abstract
-        LoweringPass.__init__(self)
-
-    def run_pass(self, state):
-        assert state.library is None, "an entry's library is made here, before lowering"
-        state.library = _library(state, _PrivateCalleesLibrary)
-        return False  # the IR is untouched
+    library_class = _PrivateCalleesLibrary
 
 
-class _EntryCompiler(CompilerBase):
-    """numba's nopython pipeline, with the entry's own library made before lowering."""
-
-    def define_pipelines(self):
-        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
-        pm.add_pass_after(_PrivateCallees, AnnotateTypes)
-        pm.finalize()
-        return [pm]
+#: numba's nopython pipeline, with the entry's own library made before lowering.
+_EntryCompiler = _pipeline(_PrivateCallees)
 
 
 def entry(dispatcher):
