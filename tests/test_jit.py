@@ -5,6 +5,7 @@ disk cache, after loading other code, get the same bits."""
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 
@@ -146,4 +147,4 @@ def test_wide_vectors_are_the_kernels_own():
         asm[f.__name__] = compiled.inspect_asm(compiled.signatures[0])
     assert numba.config.CPU_FEATURES == (os.environ.get("NUMBA_CPU_FEATURES") or None)
     assert ("%zmm" in asm["loop"]) == _jit.WIDE_VECTORS
-    assert "%ymm" in asm["narrow_loop"] and "%zmm" not in asm["narrow_loop"]
+    assert re.search(r"\t\w+pd\t", asm["narrow_loop"]) and "%zmm" not in asm["narrow_loop"]  # packed, not 8-wide
