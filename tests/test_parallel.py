@@ -56,3 +56,49 @@ def test_optimum_is_identical_for_any_thread_count(threads):
 def test_bad_thread_count_is_named():
     with pytest.raises(ValueError, match="threads = 0"):
         parallel.set_threads(0)
+
+
+def test_the_caller_takes_blocks_and_every_row_runs_once(threads):
+    """The calling thread works on blocks too (a waiting caller lets its core halt), and the
+    blocks cover the rows exactly once, whichever thread ran them."""
+    import threading
+
+    threads(2)
+    seen, who = np.zeros(100, dtype=int), []
+
+    def run(rows):
+        who.append(threading.current_thread())
+        seen[rows] += 1
+        if len(who) == 1:  # hold the first block until another thread has begun one
+            for _ in range(2000):
+                if len(who) > 1:
+                    break
+                threading.Event().wait(0.001)
+
+    for _ in range(5):
+        who.clear()
+        parallel.for_blocks(100, run, samples=1)
+        assert threading.current_thread() in who and len(set(who)) == 2
+    np.testing.assert_array_equal(seen, 5)
+
+
+def test_an_error_in_a_block_is_raised_after_the_blocks_begun_end(threads):
+    import threading
+    import time
+
+    threads(2)
+    ended, lock = [], threading.Lock()
+
+    def run(rows):
+        if rows.start == 0:
+            raise ZeroDivisionError("block 0")
+        time.sleep(0.01)
+        with lock:
+            ended.append(rows.start)
+
+    with pytest.raises(ZeroDivisionError, match="block 0"):
+        parallel.for_blocks(100, run, samples=1)
+    done = len(ended)
+    time.sleep(0.05)
+    assert len(ended) == done  # nothing still running, and nothing begun after the error
+    assert done <= 1  # only a block begun beside block 0 ran: the rest were not taken

@@ -1,8 +1,9 @@
-"""Placements in parallel: contiguous blocks of a batch on a pool of threads.
+"""Placements in parallel: contiguous blocks of a batch, taken by the calling thread and a pool.
 
 The compiled kernels release the GIL (``nogil=True``, see :mod:`taskenergy._jit`),
-so threads run them truly in parallel.  A batch of n placements is cut into at
-most :func:`threads` contiguous blocks; each block is one kernel call writing its
+so threads run them truly in parallel.  A batch of n placements is cut into up to
+BLOCKS_PER_THREAD x :func:`threads` contiguous blocks, which the calling thread and
+threads() - 1 pool threads take in turn; each block is one kernel call writing its
 own rows of the result arrays.  Every placement is computed by the same
 arithmetic whatever the block it falls in, so results are bitwise identical for
 any thread count.  Memory grows by one block's scratch per thread.
@@ -11,6 +12,7 @@ any thread count.  Memory grows by one block's scratch per thread.
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -72,11 +74,12 @@ def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:
     """Call ``run(rows)`` for contiguous row blocks covering range(n), in parallel; each row is
     one trajectory of ``samples`` time samples.
 
-    With k threads the rows are cut into up to BLOCKS_PER_THREAD x k blocks, which the threads
-    take in turn as they finish: the cost of a placement varies (an unreachable one costs
-    almost nothing), and with one block per thread the thread with the reachable half of a
-    map worked while the other waited.  A block holds at least MIN_BLOCK rows and
-    MIN_BLOCK_SAMPLES samples; a smaller batch runs in the caller's thread.
+    With k threads the rows are cut into up to BLOCKS_PER_THREAD x k blocks, which the calling
+    thread and k - 1 pool threads take in turn as they finish: the cost of a placement varies
+    (an unreachable one costs almost nothing), and with one block per thread the thread with the
+    reachable half of a map worked while the other waited.  The caller works too (:class:`_Blocks`).
+    A block holds at least MIN_BLOCK rows and MIN_BLOCK_SAMPLES samples; a smaller batch runs in
+    the caller's thread.  An error in any block is raised here once every block begun has ended.
     """
     rows = max(MIN_BLOCK, -(-MIN_BLOCK_SAMPLES // max(samples, 1)))
     k = min(threads(), max(1, n // rows))
@@ -85,6 +88,56 @@ def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:
         return
     m = min(BLOCKS_PER_THREAD * k, max(1, n // rows))
     bounds = [n * i // m for i in range(m + 1)]
-    pool = _pools.get(k) or _pools.setdefault(k, ThreadPoolExecutor(k, thread_name_prefix="taskenergy"))
-    for future in [pool.submit(run, slice(a, b)) for a, b in zip(bounds, bounds[1:])]:
-        future.result()
+    blocks = _Blocks([slice(a, b) for a, b in zip(bounds, bounds[1:])], run)
+    pool = _pools.get(k - 1) or _pools.setdefault(k - 1, ThreadPoolExecutor(k - 1, thread_name_prefix="taskenergy"))
+    for _ in range(k - 1):
+        pool.submit(blocks.work)
+    blocks.work()
+    blocks.wait()
+
+
+class _Blocks:
+    """The blocks of one batch, taken in turn by whichever thread asks first.
+
+    The caller takes blocks as well, instead of sleeping until a pool finishes them: one thread
+    fewer, and a caller never waits on a pool busy with another caller's blocks.  It waits only
+    for the blocks begun elsewhere, not for the pool's threads: one that wakes after the last
+    block was taken finds none and ends (docs/model-notes.md, "The caller takes blocks too").
+    """
+
+    def __init__(self, blocks: list[slice], run: Callable[[slice], None]) -> None:
+        self._next = iter(blocks)
+        self._run = run
+        self._left = len(blocks)
+        self._lock = threading.Lock()
+        self._done = threading.Event()
+        self._error: BaseException | None = None
+
+    def _take(self) -> slice | None:
+        with self._lock:
+            return next(self._next, None)
+
+    def _finish(self, error: BaseException | None) -> None:
+        with self._lock:
+            self._left -= 1
+            if error is not None and self._error is None:
+                self._error = error
+                self._left -= sum(1 for _ in self._next)  # the blocks no thread will take now
+            if self._left == 0:
+                self._done.set()
+
+    def work(self) -> None:
+        """Run blocks until none is left (or one failed)."""
+        while (rows := self._take()) is not None:
+            try:
+                self._run(rows)
+            except BaseException as error:  # raised by wait(), in the caller's thread
+                self._finish(error)
+            else:
+                self._finish(None)
+
+    def wait(self) -> None:
+        """Return when every block begun has ended; raise the first error of any."""
+        self._done.wait()
+        if self._error is not None:
+            raise self._error
