@@ -21,11 +21,12 @@ from .errors import InputError
 
 #: Fewest placements worth a thread of their own (below, one call does it all).
 MIN_BLOCK = 8
-#: Fewest trajectory samples (placements x time samples) worth a block of their own.  A block
-#: costs ~0.1 ms of Python under the GIL and the wake of a thread: the refinement passes of a
-#: SCARA map with ``rtol=1e-3`` (111 x 381 and 28 x 761 samples) took 0.73-0.93 and 0.64 ms on 2
-#: threads against 0.59 and 0.51 ms on one; 575 x 191 took the same on either (2026-12-16).
-MIN_BLOCK_SAMPLES = 2**16
+#: Fewest trajectory samples (placements x time samples) worth a block of their own: a block
+#: costs ~0.1 ms of Python under the GIL.  SCARA operational batches, 1 thread against 2 at
+#: 2**16 / 2**13 / 2**12 (2026-12-17, medians of 30; docs/model-notes.md, "Small batches"):
+#: 812 x 157 samples 2.79 against 2.78 / 1.88 / 1.89 ms, 575 x 191 2.43 against 2.42 / 1.74 /
+#: 1.72, 111 x 381 1.04 against 1.02 / 0.82 / 0.88, 50 x 200 0.34 against 0.33 / 0.33 / 0.40.
+MIN_BLOCK_SAMPLES = 2**13
 #: Blocks per thread of a batch: see :func:`for_blocks`.  Each block pays ~0.1 ms of Python under
 #: the GIL (slices, typing the call, the end points' IK); with 8, a 10,000-placement SCARA TEI map
 #: on 2 threads took 6.3-7.6 ms, with 4 4.9-5.9 ms, its energy maps 3-12 % less, a Par4 map 3 % more
