@@ -148,3 +148,59 @@ def test_wide_vectors_are_the_kernels_own():
     assert numba.config.CPU_FEATURES == (os.environ.get("NUMBA_CPU_FEATURES") or None)
     assert ("%zmm" in asm["loop"]) == _jit.WIDE_VECTORS
     assert re.search(r"\t\w+pd\t", asm["narrow_loop"]) and "%zmm" not in asm["narrow_loop"]  # packed, not 8-wide
+
+
+def _down(n: int) -> int:
+    return _down(n - 1) if n else 0
+
+
+def _frame_stack_faults() -> int:
+    """Minor page faults of calls whose depth crosses, at some depth below 400, the end of CPython's
+    frame-stack chunk (16 KiB, at most ~170 frames of ``_down``), five times each."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    for depth in range(1, 400):
+        for _ in range(5):
+            _down(depth)
+    return resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - before
+
+
+def test_in_room_keeps_the_frame_stack_from_mapping_a_chunk_per_call():
+    """Outside :func:`~taskenergy._jit.in_room` (CPython 3.11, 3.12) every call past the chunk's
+    end maps a fresh chunk and faults it in; inside, the frames fit in the room and fault nothing."""
+    import pytest
+
+    from taskenergy import _jit
+
+    outside = _frame_stack_faults()
+    if outside < 500:
+        pytest.skip(f"this CPython keeps a spare frame-stack chunk ({outside} faults outside the room)")
+    inside = _jit.in_room(_frame_stack_faults)
+    assert inside < 50 < 500 <= outside
+
+
+def test_an_entry_compiles_in_the_room():
+    """The compile of an :func:`~taskenergy._jit.entry` kernel, and of what it calls, runs inside
+    :func:`~taskenergy._jit.in_room`: seen from the typing of a function it calls."""
+    from numba import njit
+    from numba.extending import overload
+
+    from taskenergy import _jit
+
+    def probe():
+        pass
+
+    seen = []
+
+    @overload(probe)
+    def _probe():
+        frame, codes = sys._getframe(), []
+        while frame is not None:
+            codes.append(frame.f_code)
+            frame = frame.f_back
+        seen.append(_jit.in_room.__code__ in codes)
+        return lambda: 1.0
+
+    kernel = _jit.entry(njit(lambda x: x + probe()))
+    assert kernel(1.0) == 2.0 and seen == [True]

@@ -276,15 +276,41 @@ class _PrivateCallees(_OwnLibrary):
 _EntryCompiler = _pipeline(_PrivateCallees)
 
 
+#: Words of CPython's frame stack kept free above a compile (:func:`in_room`): 512 KiB.
+ROOM_WORDS = 1 << 16
+
+
+def in_room(fn, *args):
+    """``fn(*args)`` with :data:`ROOM_WORDS` of CPython's frame stack free above it, in one chunk.
+
+    CPython 3.11 and 3.12 keep the frames of a thread in 16 KiB chunks and free a chunk as soon
+    as the frames return out of it: code whose call depth goes back and forth across a chunk's
+    end maps and unmaps a chunk each time (CPython issue gh-142183; 3.13 and 3.14 now keep one
+    spare chunk).  Numba's compiler, deeply recursive Python, does so: the first ``taskenergy
+    trajectory par4`` from an empty cache made 229,000 mmap/munmap pairs of 16 KiB, and its 2.0-2.4 s
+    of system time were mostly their page faults (2026-12-17, docs/model-notes.md, "Cold start").
+    This frame is declared with a deep evaluation stack (``co_stacksize``, an upper bound that
+    CPython only reserves, never touches), so it gets a chunk of 1 MiB of its own, whose
+    untouched half holds the frames called from here.
+    """
+    return fn(*args)
+
+
+in_room.__code__ = in_room.__code__.replace(co_stacksize=in_room.__code__.co_stacksize + ROOM_WORDS)
+
+
 def entry(dispatcher):
     """Mark a compiled kernel (any policy above) as one that Python calls: the code of the
-    functions it calls is private to its machine code (:class:`_PrivateCalleesLibrary`).
+    functions it calls is private to its machine code (:class:`_PrivateCalleesLibrary`), and its
+    compiles, with those of everything it calls, run :func:`in_room`.
 
     So the kernel runs the same code whatever the process has loaded or compiled before it: the
     same inputs give the same bits in every process, whether it compiled the kernel or loaded it
     from the disk cache (tests/test_jit.py).
     """
     dispatcher._compiler.pipeline_class = _EntryCompiler
+    compile_ = dispatcher.compile
+    dispatcher.compile = lambda signature: in_room(compile_, signature)
     return dispatcher
 
 
@@ -380,7 +406,7 @@ def serve() -> None:
             return
         module, qualname = name.split(":")
         try:
-            getattr(importlib.import_module(module), qualname).compile(signature)
+            in_room(getattr(importlib.import_module(module), qualname).compile, signature)
             marker = _marker(name, signature)
             marker.parent.mkdir(parents=True, exist_ok=True)
             marker.touch()
