@@ -58,17 +58,19 @@ def test_bad_thread_count_is_named():
         parallel.set_threads(0)
 
 
-def test_the_caller_takes_blocks_and_every_row_runs_once(threads):
-    """The calling thread works on blocks too (a waiting caller lets its core halt), and the
-    blocks cover the rows exactly once, whichever thread ran them."""
+@pytest.mark.parametrize("n", [100, 1000])  # equal blocks; shrinking blocks
+def test_the_caller_takes_blocks_and_every_row_runs_once(threads, n):
+    """The calling thread works on blocks too, and the blocks cover the rows exactly once,
+    whichever thread ran them; where each can hold MIN_BLOCK rows, the later blocks are smaller."""
     import threading
 
     threads(2)
-    seen, who = np.zeros(100, dtype=int), []
+    seen, who, sizes = np.zeros(n, dtype=int), [], {}
 
     def run(rows):
         who.append(threading.current_thread())
         seen[rows] += 1
+        sizes[rows.start] = rows.stop - rows.start
         if len(who) == 1:  # hold the first block until another thread has begun one
             for _ in range(2000):
                 if len(who) > 1:
@@ -77,9 +79,15 @@ def test_the_caller_takes_blocks_and_every_row_runs_once(threads):
 
     for _ in range(5):
         who.clear()
-        parallel.for_blocks(100, run, samples=1)
+        parallel.for_blocks(n, run, samples=1)
         assert threading.current_thread() in who and len(set(who)) == 2
     np.testing.assert_array_equal(seen, 5)
+    in_order = [sizes[a] for a in sorted(sizes)]
+    assert len(in_order) == 8 and min(in_order) >= parallel.MIN_BLOCK
+    if n == 100:  # 100 // 36 < 8: equal blocks
+        assert max(in_order) - min(in_order) <= 1
+    else:
+        assert in_order == sorted(in_order, reverse=True) and in_order[0] > 2 * in_order[-1]
 
 
 def test_an_error_in_a_block_is_raised_after_the_blocks_begun_end(threads):

@@ -88,13 +88,29 @@ def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:
         run(slice(0, n))
         return
     m = min(BLOCKS_PER_THREAD * k, max(1, n // rows))
-    bounds = [n * i // m for i in range(m + 1)]
+    bounds = _bounds(n, m, rows)
     blocks = _Blocks([slice(a, b) for a, b in zip(bounds, bounds[1:])], run)
     pool = _pools.get(k - 1) or _pools.setdefault(k - 1, ThreadPoolExecutor(k - 1, thread_name_prefix="taskenergy"))
     for _ in range(k - 1):
         pool.submit(blocks.work)
     blocks.work()
     blocks.wait()
+
+
+def _bounds(n: int, m: int, rows: int) -> list[int]:
+    """Bounds of m blocks covering range(n), their sizes in the ratio m : m - 1 : ... : 1 when the
+    smallest still holds ``rows`` rows, else equal.
+
+    The threads take the blocks in order, so the last ones taken are the smallest, and a thread
+    that draws a costly one near the end keeps the others waiting less: 2 threads, the two
+    layouts taking turns map by map in one process (2026-12-17 04:08 UTC, 8 rounds), SCARA maps
+    0.973-0.984x the time with shrinking blocks, the Par4 Case-1 map (every placement alike)
+    1.003x (docs/model-notes.md, "Threads").
+    """
+    total = m * (m + 1) // 2
+    if n // total < rows:
+        return [n * i // m for i in range(m + 1)]
+    return [n * (j * m - j * (j - 1) // 2) // total for j in range(m + 1)]
 
 
 class _Blocks:
