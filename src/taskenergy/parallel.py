@@ -105,7 +105,7 @@ def _bounds(n: int, m: int, rows: int) -> list[int]:
     that draws a costly one near the end keeps the others waiting less: 2 threads, the two
     layouts taking turns map by map in one process (2026-12-17 04:08 UTC, 8 rounds), SCARA maps
     0.973-0.984x the time with shrinking blocks, the Par4 Case-1 map (every placement alike)
-    1.003x (docs/model-notes.md, "Threads").
+    1.003x (docs/model-notes.md, "Later blocks smaller").
     """
     total = m * (m + 1) // 2
     if n // total < rows:
