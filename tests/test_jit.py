@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 _SCRIPT = """
 import sys, numpy as np
@@ -159,18 +160,17 @@ def _frame_stack_faults() -> int:
     frame-stack chunk (16 KiB, at most ~170 frames of ``_down``), five times each."""
     import resource
 
-    before = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    who = getattr(resource, "RUSAGE_THREAD", resource.RUSAGE_SELF)  # this thread's, where the OS counts it
+    before = resource.getrusage(who).ru_minflt
     for depth in range(1, 400):
         for _ in range(5):
             _down(depth)
-    return resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - before
+    return resource.getrusage(who).ru_minflt - before
 
 
 def test_in_room_keeps_the_frame_stack_from_mapping_a_chunk_per_call():
     """Outside :func:`~taskenergy._jit.in_room` (CPython 3.11, 3.12) every call past the chunk's
     end maps a fresh chunk and faults it in; inside, the frames fit in the room and fault nothing."""
-    import pytest
-
     from taskenergy import _jit
 
     outside = _frame_stack_faults()

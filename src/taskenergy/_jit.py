@@ -285,13 +285,13 @@ def in_room(fn, *args):
 
     CPython 3.11 and 3.12 keep the frames of a thread in 16 KiB chunks and free a chunk as soon
     as the frames return out of it: code whose call depth goes back and forth across a chunk's
-    end maps and unmaps a chunk each time (CPython issue gh-142183; 3.13 and 3.14 now keep one
-    spare chunk).  Numba's compiler, deeply recursive Python, does so: the first ``taskenergy
-    trajectory par4`` from an empty cache made 229,000 mmap/munmap pairs of 16 KiB, and its 2.0-2.4 s
-    of system time were mostly their page faults (2026-12-17, docs/model-notes.md, "Cold start").
-    This frame is declared with a deep evaluation stack (``co_stacksize``, an upper bound that
-    CPython only reserves, never touches), so it gets a chunk of 1 MiB of its own, whose
-    untouched half holds the frames called from here.
+    end maps and unmaps a chunk each time (CPython issue gh-142183; releases of 3.13 and 3.14
+    since March 2026 keep one spare chunk).  Numba's compiler, deeply recursive Python, does so:
+    the first ``taskenergy trajectory par4`` from an empty cache made 229,000 mmap/munmap pairs
+    of 16 KiB, and its 2.0-2.4 s of system time were mostly their page faults (2026-12-17,
+    docs/model-notes.md, "Cold start").  This frame is declared with a deep evaluation stack
+    (``co_stacksize``, an upper bound that CPython only reserves, never touches), so it gets a
+    chunk of 1 MiB of its own, whose untouched half holds the frames called from here.
     """
     return fn(*args)
 
