@@ -17,8 +17,9 @@ unreachable samples with NaN and must keep seeing them.
 
 The kernels that Python calls are marked :func:`entry`: the code of the
 functions they call is private to each, so the same inputs give the same bits in
-every process, whatever it compiled or loaded before.  On a first run a child
-process compiles the per-trajectory routines ahead, on another core
+every process, whatever it compiled or loaded before.  Their compiles run
+:func:`in_room`, clear of CPython 3.11's frame-stack chunk churn.  On a first run
+a child process compiles the per-trajectory routines ahead, on another core
 (:func:`prebuild`).
 """
 
