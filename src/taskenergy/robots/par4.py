@@ -516,17 +516,23 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
     out of reach or singular.  The loops over samples hold no branches or
     library calls, so the compiler vectorises them; the feasibility checks
     run afterwards, and the joint angles (row 0 of ``out``, Eq. 6 with its
-    arctan) only when ``full``.
+    arctan) only when ``full``.  Each leg's Eq. 6 runs in a loop of its own, its cos q, sin q
+    kept in ``work``: in one loop with Eqs. 7-11 its square root and division began a chain of
+    dependent operations longer than the processor could overlap across samples
+    (docs/model-notes.md, "Loops the latency bounds").
     """
     n = p.shape[1]
     c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
     for i in range(4):
         sx, sy = SX[i], SY[i]
         for t in range(n):
-            xd, yd, zd = pd[0, t], pd[1, t], pd[2, t]
             M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
             I, L, K = ik_coefficients(M, N, dz, sx, sy, k.r_u, k.r_l)
-            _, cq, sq = joint_angle(I, L, K, k.printed_arcsin, False)
+            _, work[_CQ + i, t], work[_SQ + i, t] = joint_angle(I, L, K, k.printed_arcsin, False)
+        for t in range(n):
+            xd, yd, zd = pd[0, t], pd[1, t], pd[2, t]
+            cq, sq = work[_CQ + i, t], work[_SQ + i, t]
+            M, N, dz = leg_pose(k, i, p[0, t], p[1, t], p[2, t], c4, s4)
             jqi, rlx, rly, rlz, j3 = leg_jacobians(k, i, cq, sq, M, N, dz, c4, s4)
             qdi = joint_velocity(jqi, rlx, rly, rlz, j3, xd, yd, zd, vtd)
             qddi = joint_acceleration(
