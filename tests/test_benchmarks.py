@@ -7,8 +7,10 @@ on its smallest settings, in its own process.
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -36,3 +38,22 @@ def test_benchmark_runs(script):
                          cwd=BENCHMARKS, timeout=600)  # fmt: skip
     assert run.returncode == 0, run.stderr[-2000:]
     assert expected in run.stdout, run.stdout[-2000:]
+
+
+def _can_profile() -> bool:
+    """perf and objdump present, and perf allowed to sample this user's processes."""
+    if shutil.which("perf") is None or shutil.which("objdump") is None:
+        return False
+    with tempfile.TemporaryDirectory() as tmp:
+        run = subprocess.run(["perf", "record", "-q", "-o", str(Path(tmp) / "data"), "true"], capture_output=True)
+    return run.returncode == 0
+
+
+@pytest.mark.skipif(not _can_profile(), reason="needs perf (allowed to sample) and objdump")
+def test_profile_loops_runs():
+    run = subprocess.run([sys.executable, str(BENCHMARKS / "profile_loops.py"), "scara poly3 operational", "--maps", "2"],
+                         capture_output=True, text=True, cwd=BENCHMARKS, timeout=600)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    # the drive chain named, and a loop of packed arithmetic found in the code sampled
+    assert "_trajectory_energy" in run.stdout, run.stdout
+    assert "instructions (ymm)" in run.stdout or "instructions (zmm)" in run.stdout, run.stdout
