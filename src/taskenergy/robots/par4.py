@@ -363,9 +363,9 @@ class Par4Kernel(NamedTuple):
 
 
 # Rows of the scratch buffer used by the Par4 hooks: J_X (row-major, 16 rows),
-# J_q (4), the J_X regularity margin, and for the joint-space hook and the
-# inertia cos q, sin q and a 4-vector (the closure residuals, then right-hand
-# sides of Eqs. 7 and 10); 33 of WORK_ROWS = 48.
+# J_q (4), the J_X regularity margin, cos q and sin q (4 each), and for the
+# joint-space hook and the inertia a 4-vector (the closure residuals, then
+# right-hand sides of Eqs. 7 and 10); 33 of WORK_ROWS = 48.
 _JX, _JQ, _COND, _CQ, _SQ, _RES = 0, 16, 20, 21, 25, 29
 
 #: Newton forward kinematics: largest step [m] taken as converged, and at
