@@ -42,6 +42,23 @@ SY = np.array([-1.0, -1.0, 1.0, 1.0])
 EPS = np.array([1.0, 0.0, 0.0, 1.0])
 
 
+def rate_term(a, rate):
+    """``a * rate``: the term of the platform rotation's rate in Eqs. 7, 10, 13-14, or -0.0 where
+    the rate is None (the rotation held, as operational-space planning holds it).
+
+    x + (-0.0) is x for every x, so the compiler drops a held term, which it may not do for
+    x * 0.0 (NaN or inf times 0 is NaN): 3-4 % of a Par4 map (docs/model-notes.md, Par4 section 2).
+    """
+    return -0.0 if rate is None else a * rate
+
+
+@overload(rate_term, inline="always")
+def _rate_term(a, rate):
+    if isinstance(rate, types.NoneType):
+        return lambda a, rate: -0.0
+    return lambda a, rate: a * rate
+
+
 def _p(value_range: str, symbol: str, unit: str, description: str, **kw: float) -> Field:
     return Field(
         description=f"{description} ({value_range})",
@@ -226,8 +243,9 @@ def platform_jacobian_row(rlx, rly, rlz, sy, h, c4, s4):
 
 @kernel
 def joint_velocity(jq, jx0, jx1, jx2, jx3, xd, yd, zd, vd):
-    """qd_i [rad/s] = (J_q^-1 J_X Xd)_i: Par4 paper, Eq. 7 (J_q is diagonal)."""
-    return (jx0 * xd + jx1 * yd + jx2 * zd + jx3 * vd) / jq
+    """qd_i [rad/s] = (J_q^-1 J_X Xd)_i: Par4 paper, Eq. 7 (J_q is diagonal); ``vd`` None: the
+    rotation held (:func:`rate_term`)."""
+    return (jx0 * xd + jx1 * yd + jx2 * zd + rate_term(jx3, vd)) / jq
 
 
 @kernel
@@ -240,21 +258,22 @@ def joint_acceleration(
     Row i reads J_q,ii qdd_i = J_X,i Xdd + Jd_X,i Xd - Jd_q,ii qd_i, with
     Jd_X,i = (rd_l,i, rd_l,i . dB/dvartheta + r_l,i . d2B/dvartheta2 vd) and
     Jd_q,ii = rd_l . dA/dq + r_l . d2A/dq2 qd, rd_l = Bd - dA/dq qd.
-    ``jq, r_l, jx3`` come from Eqs. 8-9 at the same sample.
+    ``jq, r_l, jx3`` come from Eqs. 8-9 at the same sample; ``vd, vdd`` None: the rotation held
+    (:func:`rate_term`).
     """
     erx, ery = sx / SQRT2, sy / SQRT2
     dbx, dby = -sy * h / 8.0 * c4, -sy * h / 8.0 * s4
     ddbx, ddby = sy * h / 32.0 * s4, -sy * h / 32.0 * c4
     dax, day, daz = -r_u * sq * erx, -r_u * sq * ery, -r_u * cq
     ddax, dday, ddaz = -r_u * cq * erx, -r_u * cq * ery, r_u * sq
-    rdx = xd + dbx * vd - dax * qd
-    rdy = yd + dby * vd - day * qd
+    rdx = xd + rate_term(dbx, vd) - dax * qd
+    rdy = yd + rate_term(dby, vd) - day * qd
     rdz = zd - daz * qd
-    jxd3 = rdx * dbx + rdy * dby + (rlx * ddbx + rly * ddby) * vd
+    jxd3 = rdx * dbx + rdy * dby + rate_term(rlx * ddbx + rly * ddby, vd)
     jqd = (rdx * dax + rdy * day + rdz * daz) + (rlx * ddax + rly * dday + rlz * ddaz) * qd
     rhs = (
-        rlx * xdd + rly * ydd + rlz * zdd + jx3 * vdd
-        + rdx * xd + rdy * yd + rdz * zd + jxd3 * vd
+        rlx * xdd + rly * ydd + rlz * zdd + rate_term(jx3, vdd)
+        + rdx * xd + rdy * yd + rdz * zd + rate_term(jxd3, vd)
         - jqd * qd
     )  # fmt: skip
     return rhs / jq
@@ -283,11 +302,11 @@ def platform_force(xdd, ydd, zdd, vdd, m_inertia, m_weight, I_plat, g):
     """Operational force of the platform masses C, D: Par4 paper, Eq. 13.
 
     F = M_plat Xdd + 2 M_C G with G = (0, 0, g, 0): inertia of ``m_inertia``,
-    weight of ``m_weight`` (both 2 m_C in the consistent model).  Returns the
-    (inertial, gravity) parts, each a 4-tuple [N, N, N, N m].
+    weight of ``m_weight`` (both 2 m_C in the consistent model); ``vdd`` None: the rotation held
+    (:func:`rate_term`).  Returns the (inertial, gravity) parts, each a 4-tuple [N, N, N, N m].
     """
     return (
-        (m_inertia * xdd, m_inertia * ydd, m_inertia * zdd, I_plat * vdd),
+        (m_inertia * xdd, m_inertia * ydd, m_inertia * zdd, rate_term(I_plat, vdd)),
         (0.0, 0.0, m_weight * g, 0.0),
     )
 
@@ -296,9 +315,10 @@ def platform_force(xdd, ydd, zdd, vdd, m_inertia, m_weight, I_plat, g):
 def payload_force(xdd, ydd, zdd, vdd, m_p, I_p, g):
     """Operational force of the payload M_p (Xdd + G): Par4 paper, Eq. 14.
 
-    Returns the (inertial, gravity) parts, each a 4-tuple [N, N, N, N m].
+    Returns the (inertial, gravity) parts, each a 4-tuple [N, N, N, N m]; ``vdd`` None: the
+    rotation held (:func:`rate_term`).
     """
-    return (m_p * xdd, m_p * ydd, m_p * zdd, I_p * vdd), (0.0, 0.0, m_p * g, 0.0)
+    return (m_p * xdd, m_p * ydd, m_p * zdd, rate_term(I_p, vdd)), (0.0, 0.0, m_p * g, 0.0)
 
 
 @kernel
@@ -522,7 +542,7 @@ def par4_trajectory(k, p, pd, pdd, work, out, full):
     (docs/model-notes.md, "Loops the latency bounds").
     """
     n = p.shape[1]
-    c4, s4, vtd, vtdd = 1.0, 0.0, 0.0, 0.0  # the fourth DOF is held at zero
+    c4, s4, vtd, vtdd = 1.0, 0.0, None, None  # the fourth DOF is held at zero
     for i in range(4):
         sx, sy = SX[i], SY[i]
         for t in range(n):
