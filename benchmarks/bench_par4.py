@@ -86,7 +86,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from taskenergy import get_robot, parallel
-    from taskenergy.pipeline import run_pipeline, vector_padded
+    from taskenergy.pipeline import SCRATCH_ROWS, run_pipeline, vector_padded
     from taskenergy.sweep import Grid, energy_map
     from taskenergy.tasks import SegmentTask
 
@@ -125,7 +125,7 @@ def main() -> None:
         b[row, :, :n] = one.history[h][0].T
     b[:, :, n:] = b[:, :, n - 1 : n]  # the padding: the last sample again
     res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
-    parts["energy alone"] = lambda: energy(k, b, w, np.zeros(m), dr, res, np.zeros((1, m)), n)
+    parts["energy alone"] = lambda: energy(k, b, w, np.zeros(m), dr, res, np.zeros((SCRATCH_ROWS, m)), n)
     x = 1.0 + np.random.default_rng(0).random((4, m))
     parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((9, m)), g.size)
     print(f"par4 case1 operational, parts ({g.size} placements x {n} samples):")

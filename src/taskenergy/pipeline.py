@@ -40,6 +40,10 @@ N_PARTS = len(BREAKDOWN_TERMS) - 1
 #: Names of the per-sample histories, in the order of the ``hist`` axis.
 HISTORY = ("q", "qd", "qdd", "tau", "current", "power")
 
+#: Rows of the per-trajectory scratch buffer of :func:`_trajectory_energy`: the summed power of
+#: all drives, and one drive's power, squared rigid-body torque and current.
+SCRATCH_ROWS = 4
+
 #: The kernels' loops over time samples run whole vectors of this many samples (8 float64 in a
 #: 512-bit register, two 256-bit ones) and leave the rest to scalar code, one sample at a time:
 #: a SCARA operational trajectory of 199 samples cost 7.2 ns a sample, one of 200 5.5 ns, Par4
@@ -163,17 +167,19 @@ def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
     R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus, parts,
     peak_tau, peak_i, tau_sq, coarse) result rows to fill, parts (n, 7) the breakdown
     terms (or (n, 0): none computed), coarse (n, 4) the sums
-    of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (1, n) for the
-    summed power of all drives.  Joint by joint along the samples, the sums and the peaks
-    (as integers, :func:`magnitude_bits`) in registers, so that the loop over samples
-    vectorises; the end samples at rest enter with their
-    one-sided limits (:func:`_limit_at_rest`), also in the peaks (the torque and
-    current an instant after the start and before the stop).
+    of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (:data:`SCRATCH_ROWS`, n).
+    Joint by joint along the samples, two loops: the drive chain into ``scratch`` (one long
+    chain of dependent operations a sample, which the processor overlaps across samples
+    better in a loop of its own; docs/model-notes.md, "Loops the latency bounds"), then the
+    sums and the peaks (as integers, :func:`magnitude_bits`) in registers, so that both
+    vectorise; the end samples at rest enter with their one-sided limits
+    (:func:`_limit_at_rest`), also in the peaks (the torque and current an instant after the
+    start and before the stop).
     """
     K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e, R, eta_d, regen = dr
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, coarse = res
     n_j, n_m = b.shape[1], b.shape[2]
-    bus = scratch[0, :n_m]
+    bus, power, torque_sq, current = scratch[0, :n_m], scratch[1, :n_m], scratch[2, :n_m], scratch[3, :n_m]
     breakdown = parts.shape[1] > 0
     ec2 = er2 = 0.0
     for m in range(parts.shape[1]):
@@ -197,17 +203,20 @@ def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
         for k in range(n_t, n_m):  # the padding repeats the last sample as it enters (its weight is 0)
             b[1, j, k], b[3, j, k], b[5, j, k] = b[1, j, n_t - 1], b[3, j, n_t - 1], b[5, j, n_t - 1]
         for k in range(n_m):
-            wk = w[k]
-            P, P_c, P_r, _, _, _, _, _, _, _, rigid_sq, i = _integrands(b, j, k, c)
+            P, _, _, _, _, _, _, _, _, _, rigid_sq, i = _integrands(b, j, k, c)
+            power[k], torque_sq[k], current[k] = P, rigid_sq, i
+        for k in range(n_m):
+            wk, P = w[k], power[k]
+            P_c, P_r = split_power(P)
             ec += wk * P_c
             er += wk * P_r
             ee += wk * P
             ec2 += w2[k] * P_c
             er2 += w2[k] * P_r
             bus[k] += P
-            sq += wk * rigid_sq
+            sq += wk * torque_sq[k]
             top_tau = max(top_tau, magnitude_bits(b[3, j, k]))
-            top_i = max(top_i, magnitude_bits(i))
+            top_i = max(top_i, magnitude_bits(current[k]))
         if breakdown:  # a loop of its own: 7 more sums in the loop above slowed a SCARA map by 12 %
             s0 = s1 = s2 = s3 = s4 = s5 = s6 = 0.0  # copper .. emf, in registers (not parts[a, m])
             for k in range(n_m):
@@ -302,7 +311,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, n, dr, res, ok, hist, po
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
-    scratch = np.zeros((1, n_t))
+    scratch = np.zeros((SCRATCH_ROWS, n_t))
     for a in range(n_p):
         operational_line(A, B, s, sd, sdd, a, path)
         ok[a] = operational_trajectory(robot, path[0], path[1], path[2], work, b, store)
@@ -344,7 +353,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd (the path), tau, tau_gravity, tau_friction
-    scratch = np.zeros((1, n_t))
+    scratch = np.zeros((SCRATCH_ROWS, n_t))
     p = np.zeros((3, n_t))
     for a in range(n_p):
         good = joint_line(qA, qB, s, sd, sdd, a, b)
@@ -361,7 +370,7 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
 def _prebuild_routines(robot, w, w2, dr, res, hist, pos) -> None:
     """Start compiling the per-trajectory routines that both fused kernels call, with the types
     the kernels give them, while the kernel itself compiles (:func:`~taskenergy._jit.prebuild`;
-    a first run only).  b (6, n_joints, n) and scratch (1, n) are the kernels' own C arrays."""
+    a first run only).  b (6, n_joints, n) and scratch (SCRATCH_ROWS, n) are the kernels' own C arrays."""
     b, scratch, a = types.float64[:, :, ::1], types.float64[:, ::1], types.intp
     robot, w, w2, dr, res, hist, pos = (typeof(v) for v in (robot, w, w2, dr, res, hist, pos))
     prebuild(_trajectory_energy, (robot, b, w, w2, dr, res, scratch, a, types.int64))
