@@ -478,6 +478,11 @@ class ScaraKernel(NamedTuple):
     tol: float
 
 
+#: Rows of the scratch buffer of :func:`scara_operational`: cos and sin of theta_1, theta_2 and
+#: 1 / det J of the inverse kinematics, for the loops after it.
+_C1, _S1, _C2, _S2, _INV_DET = 0, 1, 2, 3, 4
+
+
 @kernel
 def scara_operational(k, p, pd, pdd, work, out, full):
     """Inverse kinematics and dynamics (Eqs. 12, 14-17) along one operational trajectory.
@@ -486,22 +491,32 @@ def scara_operational(k, p, pd, pdd, work, out, full):
     qdd, tau, tau_gravity, tau_friction); row 0 (theta_1, theta_2, q3) only
     when ``full``.  Returns False, before any dynamics, when any sample is
     outside the annulus r_in <= r <= r_out or the stroke, or |sin theta_2| <
-    tol (:func:`path_in_workspace`).  The dynamics loop has no library call
-    (one sqrt and one division per sample), so it vectorises.
+    tol (:func:`path_in_workspace`).  Three loops over the samples, none with a library call, so
+    they vectorise: the inverse kinematics (one square root and two divisions a sample) into
+    ``work``, the joint rates into ``out`` rows 1-2, then the torques from those rows.  Each
+    sample's operations form one chain of dependent steps; three shorter chains overlap across
+    samples better than one (docs/model-notes.md, "Loops the latency bounds").
     """
     if not path_in_workspace(k, p):
         return False
     for t in range(p.shape[1]):
         c1, s1, c2, s2, _, inv_det = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+        work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t] = c1, s1, c2, s2, inv_det
+    for t in range(p.shape[1]):
+        c1, s1, c2, s2, inv_det = work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t]
         j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
         qd1, qd2, qd3 = joint_velocity(j11, j12, j21, j22, inv_det, pd[0, t], pd[1, t], pd[2, t])
         jdx, jdy = jacobian_dot_qd(c1, s1, c2, s2, k.a1, k.a2, qd1, qd2)
         qdd1, qdd2, qdd3 = joint_acceleration(
             j11, j12, j21, j22, inv_det, pdd[0, t], pdd[1, t], pdd[2, t], jdx, jdy
         )
-        tau, tg, tf = joint_torques(k, c2, s2, qd1, qd2, qd3, qdd1, qdd2, qdd3)
         out[1, 0, t], out[1, 1, t], out[1, 2, t] = qd1, qd2, qd3
         out[2, 0, t], out[2, 1, t], out[2, 2, t] = qdd1, qdd2, qdd3
+    for t in range(p.shape[1]):
+        tau, tg, tf = joint_torques(
+            k, work[_C2, t], work[_S2, t], out[1, 0, t], out[1, 1, t], out[1, 2, t], out[2, 0, t], out[2, 1, t],
+            out[2, 2, t],
+        )
         for j in range(3):
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
     if full:  # a loop of its own: arctan2 is a library call that would keep the loop above scalar
