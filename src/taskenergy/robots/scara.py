@@ -478,8 +478,8 @@ class ScaraKernel(NamedTuple):
     tol: float
 
 
-#: Rows of the scratch buffer of :func:`scara_operational`: cos and sin of theta_1, theta_2 and
-#: 1 / det J of the inverse kinematics, for the loops after it.
+#: Rows of the scratch buffer of :func:`scara_operational` and :func:`scara_task_inertia`: cos
+#: and sin of theta_1, theta_2 and 1 / det J of the inverse kinematics, for the loops after it.
 _C1, _S1, _C2, _S2, _INV_DET = 0, 1, 2, 3, 4
 
 
@@ -600,9 +600,10 @@ def scara_task_inertia(k, p, q, have_q, work, G):
     p : (3, n) [m]; q : (3, n) joint positions if ``have_q``, else unused;
     G : (3, n) written (G_xx, G_xy, G_yy) [kg].  Returns False, before any
     G, when any sample is unreachable (or beyond the joint limits if
-    ``have_q``), or when any |sin theta_2| < tol.  Both loops are free of
-    library calls: sin and cos from the inverse kinematics of p, or from
-    the polynomial :func:`~taskenergy.sincos.sincos` of q.
+    ``have_q``), or when any |sin theta_2| < tol.  The loops are free of
+    library calls: sin and cos from the inverse kinematics of p (in a loop of
+    its own, as in :func:`scara_operational`), or from the polynomial
+    :func:`~taskenergy.sincos.sincos` of q.
     """
     n = p.shape[1]
     good = 0
@@ -620,6 +621,9 @@ def scara_task_inertia(k, p, q, have_q, work, G):
             return False
         for t in range(n):
             c1, s1, c2, s2, _, inv_det = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+            work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t] = c1, s1, c2, s2, inv_det
+        for t in range(n):
+            c1, s1, c2, s2, inv_det = work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t]
             G[0, t], G[1, t], G[2, t] = task_inertia_point(k, c1, s1, c2, s2, inv_det)
             good += np.abs(s2) >= k.tol
     return good == n
