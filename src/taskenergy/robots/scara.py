@@ -478,9 +478,20 @@ class ScaraKernel(NamedTuple):
     tol: float
 
 
-#: Rows of the scratch buffer of :func:`scara_operational` and :func:`scara_task_inertia`: cos
-#: and sin of theta_1, theta_2 and 1 / det J of the inverse kinematics, for the loops after it.
+#: Rows of the scratch buffer that :func:`path_inverse_kinematics` fills: cos and sin of theta_1,
+#: theta_2 and 1 / det J.
 _C1, _S1, _C2, _S2, _INV_DET = 0, 1, 2, 3, 4
+
+
+@kernel
+def path_inverse_kinematics(k, p, work):
+    """:func:`inverse_kinematics_point` along the path p (3, n) [m] into the rows ``_C1`` ..
+    ``_INV_DET`` of ``work``, in a loop of its own: its square root and divisions begin a chain of
+    dependent operations that the loops after it would otherwise carry (docs/model-notes.md,
+    "Loops the latency bounds")."""
+    for t in range(p.shape[1]):
+        c1, s1, c2, s2, _, inv_det = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
+        work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t] = c1, s1, c2, s2, inv_det
 
 
 @kernel
@@ -499,9 +510,7 @@ def scara_operational(k, p, pd, pdd, work, out, full):
     """
     if not path_in_workspace(k, p):
         return False
-    for t in range(p.shape[1]):
-        c1, s1, c2, s2, _, inv_det = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
-        work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t] = c1, s1, c2, s2, inv_det
+    path_inverse_kinematics(k, p, work)
     for t in range(p.shape[1]):
         c1, s1, c2, s2, inv_det = work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t]
         j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
@@ -619,9 +628,7 @@ def scara_task_inertia(k, p, q, have_q, work, G):
     else:
         if not path_in_workspace(k, p):
             return False
-        for t in range(n):
-            c1, s1, c2, s2, _, inv_det = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
-            work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t] = c1, s1, c2, s2, inv_det
+        path_inverse_kinematics(k, p, work)
         for t in range(n):
             c1, s1, c2, s2, inv_det = work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t]
             G[0, t], G[1, t], G[2, t] = task_inertia_point(k, c1, s1, c2, s2, inv_det)
