@@ -52,7 +52,7 @@ def rate_term(a, rate):
     return -0.0 if rate is None else a * rate
 
 
-@overload(rate_term, inline="always")
+@overload(rate_term)
 def _rate_term(a, rate):
     if isinstance(rate, types.NoneType):
         return lambda a, rate: -0.0
