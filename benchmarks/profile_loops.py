@@ -22,6 +22,7 @@ import ctypes
 import gc
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -62,11 +63,9 @@ def demangled(name: str) -> str:
     return ".".join(parts).replace("_3clocals_3e", "<locals>").replace("_3clambda_3e", "<lambda>") or name
 
 
-def child(name: str, tei: bool, maps: int) -> None:
-    """Compile and warm the map, publish the code, wait for "go", run ``maps`` maps."""
-    sys.path.insert(0, str(ROOT))
-    from bench_speed import MAPS
-
+def child(spec: tuple, tei: bool, maps: int) -> None:
+    """Compile and warm the map ``spec`` (an entry of bench_speed.MAPS), publish the code, wait
+    for "go", run ``maps`` maps."""
     from taskenergy import get_robot, heap, parallel
     from taskenergy.motion import MotionLaw
     from taskenergy.sweep import energy_map
@@ -74,7 +73,7 @@ def child(name: str, tei: bool, maps: int) -> None:
 
     heap.keep_freed()
     parallel.set_threads(1)
-    robot_name, kw, grid, n = MAPS[name]
+    robot_name, kw, grid, n = spec
     kw = dict(kw)
     task = SegmentTask(law=MotionLaw(**kw.pop("law", {})), n_samples=n, **kw)
     robot = get_robot(robot_name)
@@ -123,13 +122,21 @@ def loops(code: list[tuple[int, str]]) -> list[tuple[int, int]]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("map", help="a map of bench_speed.MAPS")
+    sys.path.insert(0, str(ROOT))
+    from bench_speed import MAPS
+
+    ap.add_argument("map", choices=sorted(MAPS), help="a map of bench_speed.MAPS")
     ap.add_argument("--tei", action="store_true", help="the TEI map instead of the energy map")
-    ap.add_argument("--maps", type=int, default=40)
+    ap.add_argument("--maps", type=int, default=40, help="maps sampled, >= 1")
     ap.add_argument("--share", type=float, default=2.0, help="least share of the samples [%%] of a loop shown")
     args, _ = ap.parse_known_args()
+    if args.maps < 1:
+        ap.error("--maps: at least 1")
     if "--child" in sys.argv:
-        return child(args.map, args.tei, args.maps)
+        return child(MAPS[args.map], args.tei, args.maps)
+    missing = [tool for tool in ("perf", "objdump") if shutil.which(tool) is None]
+    if missing:
+        ap.error(f"needs {' and '.join(missing)} on the PATH")
     code_dir = Path(tempfile.mkdtemp())
     env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp())
     cmd = [sys.executable, __file__, args.map, "--child", "--code", str(code_dir), "--maps", str(args.maps)]
