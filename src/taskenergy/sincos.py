@@ -14,7 +14,9 @@ that LLVM inlines and vectorises (4 samples per AVX2 instruction):
    pi/4]); cos r as w + ((1 - w) - r^2/2 + r^4 p(r^2)) with w = 1 - r^2/2,
    which keeps the rounding of the large term exact.
 3. The quadrant k mod 4 by selects on floats (no float-to-integer conversion,
-   which AVX2 lacks for doubles).
+   which AVX2 lacks for doubles).  So k is ``np.floor``, a float: numba's
+   ``math.floor`` returns an int64, and its conversions to and from double took
+   4.0 ns a value against 1.9 ns, the same bits (2026-12-17, AMD EPYC, AVX2).
 
 Accuracy: within 2 ulp of numpy's sin and cos for |x| <= 2^20 pi/2 (about
 1.6e6 rad; 1 ulp for |x| <= 100; tested).  sin(-0.0) is +0.0 (the sign of zero
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 #: |x| [rad] up to which the reduction is exact enough (2^20 pi/2).
@@ -53,14 +56,14 @@ _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.1359
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "nsz", "arcp"})
 def sincos(x: float) -> tuple[float, float]:
     """(sin x, cos x) of an angle x [rad], within 2 ulp for |x| <= :data:`LIMIT`, else (NaN, NaN)."""
-    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    k = np.floor(x * _TWO_OVER_PI + 0.5)  # a float: numba's math.floor gives an int64
     r = ((x - k * _P1) - k * _P2) - k * _P3
     z = r * r
     s = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
     hz = 0.5 * z
     w = 1.0 - hz
     c = w + (((1.0 - w) - hz) + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))
-    quadrant = k - 4.0 * math.floor(0.25 * k)  # 0, 1, 2 or 3
+    quadrant = k - 4.0 * np.floor(0.25 * k)  # 0, 1, 2 or 3
     odd = (quadrant == 1.0) | (quadrant == 3.0)
     sin_x = c if odd else s
     cos_x = s if odd else c
