@@ -30,6 +30,7 @@ from pydantic import Field
 
 from .._jit import HOOK_OPTIONS, entry, kernel
 from ..drives import DriveArrays
+from ..sincos import sincos
 from .base import (
     WORK_ROWS, Parameters, RobotModel, joint_trajectory, motion_inertia, motion_inertia_from_tool_path,
     operational_trajectory, task_inertia, tool_path,
@@ -731,10 +732,11 @@ def _forward_kinematics_points(k, q, work, X):
 
 @kernel
 def _joint_trig(q, work):
-    """cos q_i, sin q_i of the joint path q (4, n) into the rows _CQ, _SQ of ``work``."""
+    """cos q_i, sin q_i of the joint path q (4, n) into the rows _CQ, _SQ of ``work``, by the
+    polynomial :func:`~taskenergy.sincos.sincos` (a loop with no library call vectorises)."""
     for i in range(4):
         for t in range(q.shape[1]):
-            work[_CQ + i, t], work[_SQ + i, t] = np.cos(q[i, t]), np.sin(q[i, t])
+            work[_SQ + i, t], work[_CQ + i, t] = sincos(q[i, t])
 
 
 @kernel
