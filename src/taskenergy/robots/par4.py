@@ -612,7 +612,7 @@ def _forward_kinematics_sample(k, t, x, y, z, vt, work):
     """
     last = np.inf
     for it in range(FK_ITERATIONS):
-        c4, s4 = np.cos(0.25 * vt), np.sin(0.25 * vt)
+        s4, c4 = sincos(0.25 * vt)
         for i in range(4):
             M, N, dz = leg_pose(k, i, x, y, z, c4, s4)
             jq, rlx, rly, rlz, j3 = leg_jacobians(k, i, work[_CQ + i, t], work[_SQ + i, t], M, N, dz, c4, s4)
@@ -724,7 +724,7 @@ def _forward_kinematics_points(k, q, work, X):
     each from the closed-form start and Newton's method; NaN where it fails."""
     for a in range(q.shape[0]):
         for i in range(4):
-            work[_CQ + i, 0], work[_SQ + i, 0] = np.cos(q[a, i]), np.sin(q[a, i])
+            work[_SQ + i, 0], work[_CQ + i, 0] = sincos(q[a, i])
         x, y, z, vt = _forward_kinematics_cold(k, work)
         ok, x, y, z, vt, _, _ = _forward_kinematics_sample(k, 0, x, y, z, vt, work)
         X[a, 0], X[a, 1], X[a, 2], X[a, 3] = (x, y, z, vt) if ok else (np.nan, np.nan, np.nan, np.nan)
@@ -810,7 +810,7 @@ def par4_joint_trajectory(k, q, qd, qdd, work, out, pos, full):
             work[_RES + i, t] = work[_JQ + i, t] * qd[i, t]
         xd, yd, zd, vd = _jx_solve(inv, work, _RES, t)
         # Eq. 10: J_X Xdd = J_q (qdd - a0), a0 = joint_acceleration at Xdd = 0
-        c4, s4 = np.cos(0.25 * vt), np.sin(0.25 * vt)
+        s4, c4 = sincos(0.25 * vt)
         for i in range(4):
             a0 = joint_acceleration(
                 work[_JQ + i, t], work[_JX + 4 * i, t], work[_JX + 4 * i + 1, t],
@@ -910,7 +910,7 @@ def _closure_kernel(q, X, x_P, y_P, z_P, dl, dh, r_u, r_l, z_e, l, h, printed_ar
     """Per point and leg: the IK joint angle (Eq. 6) or the closure residual (Eq. 3)."""
     for a in range(X.shape[0]):
         x, y, z, vt = X[a, 0], X[a, 1], X[a, 2], X[a, 3]
-        c4, s4 = np.cos(vt / 4.0), np.sin(vt / 4.0)
+        s4, c4 = sincos(0.25 * vt)
         dz = z + z_e - z_P
         for i in range(4):
             M, N = ik_offsets(x, y, c4, s4, x_P[i], y_P[i], SX[i], SY[i], EPS[i], dl[i], dh[i], l, h)
