@@ -4,9 +4,10 @@ Run: python benchmarks/profile_loops.py "par4 case1" [--tei] [--maps 40] [--shar
 A child process compiles the map (its own empty cache, so that every compiled function's
 address and name are known to it), writes them where ``perf`` looks for the names of JIT code
 (``/tmp/perf-<pid>.map``), copies the machine code out, then runs ``--maps`` maps on one thread
-while ``perf record`` samples it.  Printed: the share of the samples in each compiled function,
-and for each loop of its machine code (a backward jump) with at least ``--share`` % of the
-samples: its instructions, whether they are packed (ymm, zmm) or scalar, how many are divisions
+while ``perf record`` samples it, and exits only after perf has stopped (so that the samples
+are the maps', not the interpreter's exit).  Printed: the share of the samples in each compiled
+function, and for each loop of its machine code (a backward jump) with at least ``--share`` % of
+the samples: its instructions, whether they are packed (ymm, zmm) or scalar, how many are divisions
 or square roots, and its time in a map [ms]; over the iterations it runs (placements x legs or
 joints x samples / vector width) that gives a time per iteration to set beside its instructions.
 Needs ``perf`` (allowed to sample this user's processes) and ``objdump``.
@@ -23,6 +24,7 @@ import gc
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -93,6 +95,7 @@ def child(spec: tuple, tei: bool, maps: int) -> None:
     for _ in range(maps):
         energy_map(robot, task, **grid, **extra)
     print(f"{(time.perf_counter() - t0) / maps:.6f}", flush=True)
+    sys.stdin.readline()  # exit once perf has stopped
 
 
 def disassembly(path: Path, base: int, size: int) -> list[tuple[int, str]]:
@@ -150,8 +153,9 @@ def main() -> None:
     proc.stdin.write("go\n")
     proc.stdin.flush()
     per_map = float(proc.stdout.readline())
-    proc.wait()
+    rec.send_signal(signal.SIGINT)
     rec.wait()
+    proc.communicate("done\n")
     ips = subprocess.run(["perf", "script", "-i", str(data), "-F", "ip"], capture_output=True, text=True).stdout
     count = collections.Counter(int(x, 16) for x in ips.split())
     total = sum(count.values())
@@ -171,8 +175,9 @@ def main() -> None:
             if share >= args.share and len(body) <= 400:
                 slow = sum(1 for ins in body if re.match(r"v?(div|sqrt)[ps]d", ins))
                 wide = "ymm" if any("ymm" in i for i in body) else "zmm" if any("zmm" in i for i in body) else "scalar"
+                ms = share / 100 * per_map * 1e3
                 print(f"        {share:5.1f} %  loop +{first - base:#x}..+{last - base:#x}: {len(body)} instructions"
-                      f" ({wide}), {slow} divisions or square roots; {share / 100 * per_map * 1e3:.2f} ms a map")  # fmt: skip
+                      f" ({wide}), {slow} divisions or square roots; {ms:.2f} ms a map")  # fmt: skip
     os.remove(f"/tmp/perf-{pid}.map")
 
 

@@ -51,8 +51,8 @@ def _can_profile() -> bool:
 
 @pytest.mark.skipif(not _can_profile(), reason="needs perf (allowed to sample) and objdump")
 def test_profile_loops_runs():
-    run = subprocess.run([sys.executable, str(BENCHMARKS / "profile_loops.py"), "scara poly3 operational", "--maps", "2"],
-                         capture_output=True, text=True, cwd=BENCHMARKS, timeout=600)  # fmt: skip
+    cmd = [sys.executable, str(BENCHMARKS / "profile_loops.py"), "scara poly3 operational", "--maps", "10"]
+    run = subprocess.run(cmd, capture_output=True, text=True, cwd=BENCHMARKS, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     # the drive chain named, and a loop of packed arithmetic found in the code sampled
     assert "_trajectory_energy" in run.stdout, run.stdout
