@@ -52,10 +52,12 @@ def test_outside_the_limit_and_non_finite_are_nan():
 
 
 def test_a_loop_over_it_vectorises_without_library_calls():
-    """The reason it exists: no call left in the loop, and packed (ymm/zmm) arithmetic."""
+    """The reason it exists: no call left in the loop, packed (ymm/zmm) arithmetic, and no
+    lane-by-lane conversion between int64 and double (an integer k cost 2x, AVX2 having none)."""
     x = np.linspace(-3.0, 3.0, 64)
     _sincos(x)
     asm = _both.inspect_asm(_both.signatures[0])
     body = asm[: asm.index(".Lfunc_end0")]  # the loop's own function, before the Python wrappers
     assert "call" not in body
     assert re.search(r"\tv\w+pd\t.*%[yz]mm", body)  # packed doubles, 4 or 8 per instruction
+    assert not re.search(r"\tv?cvtt?(sd2si|si2sd)", body)  # scalar double <-> integer
