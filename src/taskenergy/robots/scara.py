@@ -495,6 +495,12 @@ def path_inverse_kinematics(k, p, work):
 
 
 @kernel
+def _ik_at(work, t):
+    """(c1, s1, c2, s2, inv_det) of sample t as :func:`path_inverse_kinematics` left them."""
+    return work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t]
+
+
+@kernel
 def scara_operational(k, p, pd, pdd, work, out, full):
     """Inverse kinematics and dynamics (Eqs. 12, 14-17) along one operational trajectory.
 
@@ -512,7 +518,7 @@ def scara_operational(k, p, pd, pdd, work, out, full):
         return False
     path_inverse_kinematics(k, p, work)
     for t in range(p.shape[1]):
-        c1, s1, c2, s2, inv_det = work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t]
+        c1, s1, c2, s2, inv_det = _ik_at(work, t)
         j11, j12, j21, j22 = jacobian(c1, s1, c2, s2, k.a1, k.a2)
         qd1, qd2, qd3 = joint_velocity(j11, j12, j21, j22, inv_det, pd[0, t], pd[1, t], pd[2, t])
         jdx, jdy = jacobian_dot_qd(c1, s1, c2, s2, k.a1, k.a2, qd1, qd2)
@@ -630,7 +636,7 @@ def scara_task_inertia(k, p, q, have_q, work, G):
             return False
         path_inverse_kinematics(k, p, work)
         for t in range(n):
-            c1, s1, c2, s2, inv_det = work[_C1, t], work[_S1, t], work[_C2, t], work[_S2, t], work[_INV_DET, t]
+            c1, s1, c2, s2, inv_det = _ik_at(work, t)
             G[0, t], G[1, t], G[2, t] = task_inertia_point(k, c1, s1, c2, s2, inv_det)
             good += np.abs(s2) >= k.tol
     return good == n
