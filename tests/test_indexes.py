@@ -74,18 +74,25 @@ def test_lei_is_twice_the_kinetic_energy_per_unit_speed(robot_name):
     np.testing.assert_allclose(np.einsum("ni,nij,nj->n", vv, G[:, 0], vv), 2 * K, rtol=1e-9)
 
 
-def test_tei_is_the_time_mean_of_the_lei():
-    """Eq. 7: TEI of a straight move equals the trapezoidal mean of sqrt(u^T G u)."""
-    robot = get_robot("scara")
-    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly5", T=0.8), n_samples=101)
-    A, B = task.endpoints(0.5, 0.0, 1.2, -0.1)
+@pytest.mark.parametrize("robot_name", ["scara", "par4", "ur5"])
+def test_tei_is_the_time_mean_of_the_lei(robot_name):
+    """Eq. 7: TEI of a straight move equals the trapezoidal mean of sqrt(u^T G u), u^T G u from the
+    robot's G (the SCARA's direction_inertia hook has a closed form of its own, the others
+    contract G)."""
+    from taskenergy.cases import cases_for
+
+    robot = get_robot(robot_name)
+    task = next(iter(cases_for(robot_name).values())).task(n_samples=101)
+    task = task.model_copy(update={"law": MotionLaw(kind="poly5", T=0.8), "space": "operational"})
+    where = {"scara": (0.5, 0.0, 1.2, -0.1), "par4": (0.2, 0.3, 0.7, -0.85), "ur5": (0.5, 0.0, 1.0, 0.2)}[robot_name]
+    A, B = task.endpoints(*(np.array([v]) for v in where))
     tei, ok = trajectory_energy_index(robot, task, A, B)
     t, s, _, _, w = task.law.sample(task.n_samples)
     p = A[:, None, :] + s[None, :, None] * (B - A)[:, None, :]
-    G, _ = robot.task_inertia(p)
+    G, good = robot.task_inertia(p)
     u = (B - A)[0, :2] / np.linalg.norm((B - A)[0, :2])
     lei = np.sqrt(np.einsum("i,kij,j->k", u, G[0], u))
-    assert ok[0] and tei[0] == pytest.approx((w @ lei) / t[-1], rel=1e-12)
+    assert ok[0] and good[0] and tei[0] == pytest.approx((w @ lei) / t[-1], rel=1e-12)
     square, _ = trajectory_energy_index(robot, task, A, B, lei="square")
     assert square[0] == pytest.approx((w @ lei**2) / t[-1], rel=1e-12)
 

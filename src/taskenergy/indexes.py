@@ -5,7 +5,9 @@ v^T G v = 1 has semi-axes a = 1/sqrt(lambda_1) >= b = 1/sqrt(lambda_2).  The
 LEI of a direction of motion u is 1/|P - E| with E where u meets the ellipse
 (Eq. 6), which equals sqrt(u^T G u) (Eq. 11 in closed form); the TEI is its
 time mean along a trajectory (Eq. 7).  Generic over robots: each robot
-provides G through its :func:`~taskenergy.robots.base.task_inertia` hook.
+provides G through its :func:`~taskenergy.robots.base.task_inertia` hook and
+u^T G u along a move through :func:`~taskenergy.robots.base.direction_inertia`
+(operational space) and :func:`~taskenergy.robots.base.motion_inertia` (joint space).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 from ._jit import entry, kernel
 from .parallel import for_blocks
 from .pipeline import joint_endpoints, joint_line, vector_padded
-from .robots.base import AUX_ROWS, WORK_ROWS, RobotModel, lei_square, motion_inertia, task_inertia
+from .robots.base import AUX_ROWS, WORK_ROWS, RobotModel, direction_inertia, lei_square, motion_inertia
 from .tasks import SegmentTask
 
 #: "sqrt": LEI = 1/|P - E| = sqrt(u^T G u) [sqrt(kg)], the geometry of Eq. 6;
@@ -71,27 +73,24 @@ def _tei_mean(m, w, square):
 
 @entry
 @kernel
-def _tei_operational(robot, A, B, s, w, square, Q, tei, ok):
+def _tei_operational(robot, A, B, s, w, square, n_j, tei, ok):
     """TEI of straight operational-space paths from A to B (n, 3): direction constant.
 
-    Q : (n_joints, n_t) scratch for the inverse kinematics.
+    The LEI's square along the path comes from the robot's
+    :func:`direction_inertia` hook: u^T G u in the move's direction u; n_j the robot's joints.
     """
     n_p, n_t = A.shape[0], s.shape[0]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
-    G = np.zeros((3, n_t))
+    aux = np.zeros((AUX_ROWS + n_j, n_t))
     P = np.zeros((3, n_t))
-    duration = w.sum()
+    m = np.zeros(n_t)
     for a in range(n_p):
         dx, dy, dz = B[a, 0] - A[a, 0], B[a, 1] - A[a, 1], B[a, 2] - A[a, 2]
         norm = np.sqrt(dx * dx + dy * dy)
-        ux, uy = dx / norm, dy / norm
         for k in range(n_t):
             P[0, k], P[1, k], P[2, k] = A[a, 0] + s[k] * dx, A[a, 1] + s[k] * dy, A[a, 2] + s[k] * dz
-        ok[a] = norm > 0.0 and task_inertia(robot, P, Q, False, work, G)
-        acc = 0.0  # Eq. 7 in the loop of Eq. 6: a row of u^T G u to sum afterwards costs its stores
-        for k in range(n_t if ok[a] else 0):
-            acc += w[k] * _lei(lei_square(G[0, k], G[1, k], G[2, k], ux, uy), square)
-        tei[a] = acc / duration if ok[a] else np.nan
+        ok[a] = norm > 0.0 and direction_inertia(robot, P, dx / norm, dy / norm, work, aux, m)
+        tei[a] = _tei_mean(m, w, square) if ok[a] else np.nan
 
 
 @entry
@@ -141,7 +140,7 @@ def trajectory_energy_index(
     k = robot.kernel_params()
     if task.space == "operational":
         def block(rows: slice) -> None:
-            _tei_operational(k, A[rows], B[rows], s, w, square, np.zeros((robot.n_joints, s.size)), tei[rows], ok[rows])
+            _tei_operational(k, A[rows], B[rows], s, w, square, robot.n_joints, tei[rows], ok[rows])
     else:
         def block(rows: slice) -> None:  # the end points' inverse kinematics in the block's thread
             _tei_joint(k, *joint_endpoints(robot, A[rows], B[rows]), s, sd, sdd, w, square, tei[rows], ok[rows])

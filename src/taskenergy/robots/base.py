@@ -300,9 +300,34 @@ def motion_inertia(robot, q, qd, dq, work, aux, m):
     raise NotImplementedError("called outside compiled code")
 
 
+def direction_inertia(robot, p, ux, uy, work, aux, m):
+    """The task inertia along a fixed direction of motion u along one operational path (the TEI hook).
+
+    m = u^T G u [kg] at every sample, with G the planar inertia of
+    :func:`task_inertia` and (ux, uy) the unit x-y direction of a straight
+    move; sqrt(m) is its LEI (SCARA paper, Eq. 6).  A robot registers it
+    like :func:`operational_trajectory`, with its own closed form or
+    :func:`direction_inertia_from_task_inertia`.
+
+    Parameters
+    ----------
+    robot : the robot's kernel NamedTuple.
+    p : float array (3, n_samples) [m], end-effector positions.
+    ux, uy : the unit direction (ux^2 + uy^2 = 1).
+    work : float array (WORK_ROWS, n_samples), scratch.
+    aux : float array (AUX_ROWS + n_joints, n_samples), scratch.
+    m : float array (n_samples,), written [kg].
+
+    Returns
+    -------
+    bool : False when any sample is unreachable or singular.
+    """
+    raise NotImplementedError("called outside compiled code")
+
+
 #: Rows of the per-trajectory scratch buffer handed to a robot.
 WORK_ROWS = 48
-#: Rows of :func:`motion_inertia`'s scratch besides n_joints more.
+#: Rows of :func:`motion_inertia`'s and :func:`direction_inertia`'s scratch besides n_joints more.
 AUX_ROWS = 12
 #: Largest joint step [rad or m] of the central difference in :func:`motion_inertia_from_tool_path`.
 TANGENT_STEP = 1e-6
@@ -352,6 +377,19 @@ def motion_inertia_from_tool_path(robot, q, qd, dq, work, aux, m):
         if not norm > 0.0:
             return False
         m[t] = lei_square(G[0, t], G[1, t], G[2, t], dx / norm, dy / norm)
+    return True
+
+
+@kernel
+def direction_inertia_from_task_inertia(robot, p, ux, uy, work, aux, m):
+    """:func:`direction_inertia` from a robot's :func:`task_inertia` hook: G along the path, then
+    m = u^T G u at each sample.  ``aux`` rows: G, then from row AUX_ROWS the joint positions of
+    the inverse kinematics."""
+    G = aux[0:3]
+    if not task_inertia(robot, p, aux[AUX_ROWS:], False, work, G):
+        return False
+    for t in range(p.shape[1]):
+        m[t] = lei_square(G[0, t], G[1, t], G[2, t], ux, uy)
     return True
 
 

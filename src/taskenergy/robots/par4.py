@@ -32,8 +32,8 @@ from .._jit import HOOK_OPTIONS, entry, kernel
 from ..drives import DriveArrays
 from ..sincos import sincos
 from .base import (
-    WORK_ROWS, Parameters, RobotModel, joint_trajectory, motion_inertia, motion_inertia_from_tool_path,
-    operational_trajectory, task_inertia, tool_path,
+    WORK_ROWS, Parameters, RobotModel, direction_inertia, direction_inertia_from_task_inertia, joint_trajectory,
+    motion_inertia, motion_inertia_from_tool_path, operational_trajectory, task_inertia, tool_path,
 )
 
 SQRT2 = np.sqrt(2.0)
@@ -894,6 +894,13 @@ def par4_task_inertia(k, p, q, have_q, work, G):
 def _par4_task_inertia(k, p, q, have_q, work, G):
     if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
         return lambda k, p, q, have_q, work, G: par4_task_inertia(k, p, q, have_q, work, G)
+    return None
+
+
+@overload(direction_inertia, jit_options=HOOK_OPTIONS)
+def _par4_direction_inertia(k, p, ux, uy, work, aux, m):
+    if isinstance(k, types.BaseNamedTuple) and k.instance_class is Par4Kernel:
+        return lambda k, p, ux, uy, work, aux, m: direction_inertia_from_task_inertia(k, p, ux, uy, work, aux, m)
     return None
 
 

@@ -38,7 +38,8 @@ from .._jit import HOOK_OPTIONS, entry, kernel
 from ..drives import DriveArrays
 from ..sincos import sincos
 from .base import (
-    Parameters, RobotModel, joint_trajectory, motion_inertia, operational_trajectory, task_inertia, tool_path,
+    Parameters, RobotModel, direction_inertia, joint_trajectory, motion_inertia, operational_trajectory, task_inertia,
+    tool_path,
 )
 
 Positive = Annotated[float, Field(gt=0)]
@@ -375,6 +376,30 @@ def operational_inertia(j11, j12, j21, j22, inv_det, M11, M12, M22):
     return Gxx, Gxy, Gyy
 
 
+@kernel
+def direction_inertia_point(k, x, y, ux, uy):
+    """u^T G u [kg] of a unit planar direction u at the tool position (x, y) [m]: SCARA paper, Eqs. 3,
+    6, 12 and 14 (joints 1-2), with J^-1 u from the position instead of the angles.
+
+    u^T G u = v^T M v with v = J^-1 u = adj(J) u / det J.  The columns of Eq. 12's planar block
+    are (-y, x) and (-y + a1 s1, x - a1 c1), so adj(J) u = (u.p - a1 u.e1, -u.p) with
+    e1 = (c1, s1), and by :func:`inverse_kinematics_point` r^2 u.e1 = k1 u.p + k2 (ux y - uy x).
+    With n = r^2 adj(J) u and D = r^2 det J: u^T G u = (M11 n1^2 + 2 M12 n1 n2 + M22 n2^2) / D^2,
+    one square root and one division, against :func:`task_inertia_point`'s angles, two
+    divisions and the three entries of G.  NaN out of reach.
+    """
+    r2 = x * x + y * y
+    c2 = elbow_cosine(x, y, k.a1, k.a2)
+    s2 = k.elbow * np.sqrt(1.0 - c2 * c2)
+    k1, k2 = k.a1 + k.a2 * c2, k.a2 * s2
+    up = ux * x + uy * y
+    n1 = r2 * up - k.a1 * (k1 * up + k2 * (ux * y - uy * x))
+    n2 = -r2 * up
+    M11, M12, M22, _ = mass_matrix(c2, k.A11, k.A12, k.A22, k.A33, k.B)
+    D = r2 * jacobian_det(s2, k.a1, k.a2)
+    return (M11 * n1 * n1 + 2.0 * M12 * n1 * n2 + M22 * n2 * n2) / (D * D)
+
+
 # --------------------------------------------------------------------------
 # Workspace
 # --------------------------------------------------------------------------
@@ -643,6 +668,18 @@ def scara_task_inertia(k, p, q, have_q, work, G):
 
 
 @kernel
+def scara_direction_inertia(k, p, ux, uy, m):
+    """u^T G u [kg] along the path p (3, n) [m] in the direction (ux, uy), the hook
+    :func:`~taskenergy.robots.base.direction_inertia`: :func:`direction_inertia_point` per
+    sample, after the feasibility test of :func:`scara_operational` (False, before any m)."""
+    if not path_in_workspace(k, p):
+        return False
+    for t in range(p.shape[1]):
+        m[t] = direction_inertia_point(k, p[0, t], p[1, t], ux, uy)
+    return True
+
+
+@kernel
 def scara_motion_inertia(k, q, dq, m):
     """u^T G u [kg] along a straight joint-space path q (3, n) moving by dq (3,), the hook
     :func:`~taskenergy.robots.base.motion_inertia`: SCARA paper, Eqs. 3, 12 and 14.
@@ -700,6 +737,13 @@ def _scara_tool_path(k, q, qd, work, pos):
 def _scara_task_inertia(k, p, q, have_q, work, G):
     if _is_scara(k):
         return lambda k, p, q, have_q, work, G: scara_task_inertia(k, p, q, have_q, work, G)
+    return None
+
+
+@overload(direction_inertia, jit_options=HOOK_OPTIONS)
+def _scara_direction_inertia(k, p, ux, uy, work, aux, m):
+    if _is_scara(k):
+        return lambda k, p, ux, uy, work, aux, m: scara_direction_inertia(k, p, ux, uy, m)
     return None
 
 

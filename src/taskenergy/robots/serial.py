@@ -34,8 +34,8 @@ from .._jit import FORWARD_OPTIONS, entry, kernel, routine, uncounted
 from ..drives import SPEED_AT_REST, DriveArrays, rest_sign
 from ..errors import InputError
 from .base import (
-    ModelFile, Parameters, RobotModel, build_parameters, joint_trajectory, motion_inertia,
-    motion_inertia_from_tool_path, operational_trajectory, task_inertia, tool_path,
+    ModelFile, Parameters, RobotModel, build_parameters, direction_inertia, direction_inertia_from_task_inertia,
+    joint_trajectory, motion_inertia, motion_inertia_from_tool_path, operational_trajectory, task_inertia, tool_path,
 )
 from .card import TCP_FRAME, Card, build_model
 from .chain import (
@@ -685,6 +685,13 @@ def _serial_tool_path(k, q, qd, work, pos):
 def _serial_task_inertia(k, p, q, have_q, work, G):
     if _is_serial(k):
         return lambda k, p, q, have_q, work, G: serial_task_inertia(k, p, q, have_q, work, G)
+    return None
+
+
+@overload(direction_inertia, jit_options=FORWARD_OPTIONS)
+def _serial_direction_inertia(k, p, ux, uy, work, aux, m):
+    if _is_serial(k):
+        return lambda k, p, ux, uy, work, aux, m: direction_inertia_from_task_inertia(k, p, ux, uy, work, aux, m)
     return None
 
 
