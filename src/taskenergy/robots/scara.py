@@ -36,7 +36,7 @@ from pydantic import Field
 
 from .._jit import HOOK_OPTIONS, entry, kernel
 from ..drives import DriveArrays
-from ..sincos import sincos
+from ..sincos import atan2, sincos
 from .base import (
     Parameters, RobotModel, direction_inertia, joint_trajectory, motion_inertia, operational_trajectory, task_inertia,
     tool_path,
@@ -559,10 +559,10 @@ def scara_operational(k, p, pd, pdd, work, out, full):
         )
         for j in range(3):
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
-    if full:  # a loop of its own: arctan2 is a library call that would keep the loop above scalar
+    if full:  # the joint angles only for histories
         for t in range(p.shape[1]):
             c1, s1, c2, s2, q3, _ = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
-            out[0, 0, t], out[0, 1, t], out[0, 2, t] = np.arctan2(s1, c1), np.arctan2(s2, c2), q3
+            out[0, 0, t], out[0, 1, t], out[0, 2, t] = atan2(s1, c1), atan2(s2, c2), q3
     return True
 
 
@@ -762,12 +762,21 @@ def _scara_motion_inertia(k, q, qd, dq, work, aux, m):
 @entry
 @kernel
 def _ik_kernel(k, p, out):
-    """cos and sin of theta_1, theta_2 and q3 (5, n) of the tool positions p (n, 3), NaN outside
-    the workspace; the angles are numpy's arctan2 of them (:meth:`Scara.inverse_kinematics`)."""
-    for a in range(p.shape[0]):
+    """Joint positions out (n, 3) (theta_1, theta_2, q3) of the tool positions p (n, 3), NaN
+    outside the workspace.  The angles from the polynomial :func:`~taskenergy.sincos.atan2` in a
+    loop of their own, over rows and into rows, which a third loop copies to ``out``: with p
+    read or ``out`` written by point in the loop of the angles, it did not vectorise (20,000
+    points 1.0-1.1 ms against 0.33, 2026-12-17)."""
+    n = p.shape[0]
+    rows = np.empty((7, n))  # cos, sin of theta_1 and theta_2, q3, theta_1, theta_2
+    for a in range(n):
         c1, s1, c2, s2, q3, _ = inverse_kinematics_point(p[a, 0], p[a, 1], p[a, 2], k.a1, k.a2, k.z0, k.elbow)
         bad = np.nan if not in_workspace(c2, q3, k.c2_min, k.q3_max) else 0.0
-        out[0, a], out[1, a], out[2, a], out[3, a], out[4, a] = c1 + bad, s1 + bad, c2 + bad, s2 + bad, q3 + bad
+        rows[0, a], rows[1, a], rows[2, a], rows[3, a], rows[4, a] = c1 + bad, s1 + bad, c2 + bad, s2 + bad, q3 + bad
+    for a in range(n):
+        rows[5, a], rows[6, a] = atan2(rows[1, a], rows[0, a]), atan2(rows[3, a], rows[2, a])
+    for a in range(n):
+        out[a, 0], out[a, 1], out[a, 2] = rows[5, a], rows[6, a], rows[4, a]
 
 
 @entry
@@ -878,14 +887,8 @@ class Scara(RobotModel):
         r_in <= r <= r_out or the stroke 0 <= q_3 <= q3_max.
         """
         p = np.asarray(p, dtype=float)
-        cs = np.empty((5, int(np.prod(p.shape[:-1]))))
-        _ik_kernel(self.kernel_params(), _flat(p), cs)
-        out = np.empty((cs.shape[1], 3))
-        # numpy's arctan2 runs on vector units; with libm's per point in the kernel the end points
-        # of a 10,000-placement map took 0.75 ms, now 0.31-0.38 (2026-12-17)
-        np.arctan2(cs[1], cs[0], out=out[:, 0])
-        np.arctan2(cs[3], cs[2], out=out[:, 1])
-        out[:, 2] = cs[4]
+        out = np.empty((int(np.prod(p.shape[:-1])), 3))
+        _ik_kernel(self.kernel_params(), _flat(p), out)
         return out.reshape(p.shape)
 
     def forward_kinematics(self, q: np.ndarray) -> np.ndarray:
