@@ -120,6 +120,29 @@ def test_every_law_is_rest_to_rest_on_the_end_points(robot_name, space, kind):
         assert np.abs(res.pd[[0, -1]]).max() < 0.05 * np.abs(res.pd).max()
 
 
+
+@pytest.mark.parametrize(
+    "axes",
+    [
+        dict(d=np.linspace(0.1, 0.6, 7), phi=np.linspace(-3, 3, 5), theta=np.linspace(0, np.pi, 9), z=np.linspace(-1.1, -0.7, 3)),
+        dict(d=np.linspace(0.1, 0.6, 7), phi=0.314, theta=np.linspace(0, np.pi, 9), z=-0.8),
+        dict(d=0.0, phi=0.0, theta=np.linspace(0, np.pi, 9), z=np.linspace(-1.2, -0.7, 4)),
+        dict(d=np.linspace(0.1, 0.6, 7), phi=np.linspace(-3, 3, 5), theta=1.0, z=-0.8),
+    ],
+)
+def test_a_grid_gives_the_end_points_of_its_placements(axes):
+    """Eq. 21's angles gathered from the grid's axes (what a map uses) are the bits of those
+    computed placement by placement, for any subset of the points."""
+    from taskenergy.sweep import Grid
+
+    grid = Grid.build(**axes)
+    flat = np.random.default_rng(2).permutation(grid.size)[: grid.size // 2 + 1]
+    where = grid.at(flat)
+    task = SegmentTask(L=0.2)
+    for ours, direct in zip(task.endpoints(*where, grid.trig_at(flat)), task.endpoints(*where)):
+        assert np.array_equal(ours, direct)
+    assert all(np.array_equal(a, b) for a, b in zip(grid.trig(0, grid.size), grid.trig_at(np.arange(grid.size))))
+
 def test_a_law_hands_out_fresh_samples():
     """The samples of a law and count are computed once and kept: what one caller changes in its
     arrays must not reach the next caller."""

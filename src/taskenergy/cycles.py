@@ -188,10 +188,11 @@ def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z, breakdow
 
 def task_energy(
     robot: RobotModel, task: SegmentTask | CycleTask, d, phi, theta, z, coarse: bool = False,
-    breakdown: bool = True,
+    breakdown: bool = True, trig: tuple[np.ndarray, ...] | None = None,
 ) -> EnergyArrays:
     """Energies of a segment task or a whole cycle placed at each (d, phi, theta, z); ``coarse``
-    (segments only) and ``breakdown`` as for :func:`~taskenergy.pipeline.run_segment`."""
+    (segments only) and ``breakdown`` as for :func:`~taskenergy.pipeline.run_segment`, ``trig``
+    (segments only) for :func:`~taskenergy.tasks.segment_endpoints`."""
     if isinstance(task, CycleTask):
         return cycle_energy(robot, task, d, phi, theta, z, breakdown).total
-    return run_pipeline(robot, task, d, phi, theta, z, coarse=coarse, breakdown=breakdown).energy
+    return run_pipeline(robot, task, d, phi, theta, z, coarse=coarse, breakdown=breakdown, trig=trig).energy

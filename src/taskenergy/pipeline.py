@@ -415,10 +415,12 @@ def run_pipeline(
     history: bool = False,
     coarse: bool = False,
     breakdown: bool = True,
+    trig: tuple[np.ndarray, ...] | None = None,
 ) -> PipelineResult:
     """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,); ``history``,
-    ``coarse`` and ``breakdown`` as for :func:`run_segment`."""
-    return run_segment(robot, task, *task.endpoints(d, phi, theta, z), history=history, coarse=coarse,
+    ``coarse`` and ``breakdown`` as for :func:`run_segment`, ``trig`` for
+    :func:`~taskenergy.tasks.segment_endpoints`."""
+    return run_segment(robot, task, *task.endpoints(d, phi, theta, z, trig), history=history, coarse=coarse,
                        breakdown=breakdown)  # fmt: skip
 
 

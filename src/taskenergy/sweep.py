@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -24,7 +25,7 @@ from .cycles import task_energy
 from .pipeline import hold_energy, run_pipeline
 from .provenance import map_attrs
 from .sampling import Refinement, refine
-from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement
+from .tasks import PLACEMENT_VARIABLES, SegmentTask, check_placement, placement_trig
 
 if TYPE_CHECKING:  # imported where a Dataset is made: a trajectory needs no xarray
     import xarray as xr
@@ -84,11 +85,13 @@ def evaluate_placements(
     chunk: int = DEFAULT_CHUNK,
     progress: Callable[[int], None] | None = None,
     coarse: bool = False,
+    trig: Callable[[int, int], tuple[np.ndarray, ...]] | None = None,
 ) -> PlacementResults:
     """Energy and/or TEI of ``n`` placements, streamed in chunks.
 
     ``placement(start, stop)`` returns the (d, phi, theta, z) arrays, shape
-    (stop - start,), of placements ``start`` to ``stop``; ``progress(k)`` is
+    (stop - start,), of placements ``start`` to ``stop``, and ``trig(start, stop)``, if given,
+    their :func:`~taskenergy.tasks.placement_trig` (for a segment's end points); ``progress(k)`` is
     called after each chunk with the number of placements done in it;
     ``coarse`` adds the energies with twice the time step (for :mod:`taskenergy.sampling`).
     Results not asked for are empty arrays.  A placement is feasible when
@@ -107,8 +110,9 @@ def evaluate_placements(
         stop = min(start + chunk, n)
         s = slice(start, stop)
         where = placement(start, stop)
+        angles = trig(start, stop) if trig is not None else None
         if energy:
-            e = task_energy(robot, task, *where, coarse=coarse, breakdown=breakdown)
+            e = task_energy(robot, task, *where, coarse=coarse, breakdown=breakdown, trig=angles)
             out.energy[s] = e.drawn(mode)
             out.E_c[s] = motor_sum(e.E_c)
             out.E_e[s] = motor_sum(e.E_e)
@@ -125,7 +129,7 @@ def evaluate_placements(
         if tei:
             if not isinstance(task, SegmentTask):
                 raise InputError("the TEI is defined for single segments, not for cycles")
-            out.TEI[s], ok = trajectory_energy_index(robot, task, *task.endpoints(*where), lei)
+            out.TEI[s], ok = trajectory_energy_index(robot, task, *task.endpoints(*where, angles), lei)
             out.feasible[s] &= ok
         if progress is not None:
             progress(stop - start)
@@ -206,11 +210,34 @@ class Grid:
 
     def at(self, flat: np.ndarray) -> tuple[np.ndarray, ...]:
         """(d, phi, theta, z) of the flat grid points ``flat`` (k,), each (k,)."""
-        idx = dict(zip(self.dims, np.unravel_index(flat, self.shape))) if self.dims else {}
+        idx = self._index(flat)
         return tuple(
             self.values[k][idx[k]] if k in idx else np.full(flat.size, self.values[k])
             for k in ("d", "phi", "theta", "z")
         )
+
+    def trig(self, start: int, stop: int) -> tuple[np.ndarray, ...]:
+        """:func:`~taskenergy.tasks.placement_trig` of the flat grid points start..stop."""
+        return self.trig_at(np.arange(start, stop))
+
+    def trig_at(self, flat: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:func:`~taskenergy.tasks.placement_trig` of the flat grid points ``flat`` (k,), gathered
+        from its values on the phi and theta axes (n_phi x n_theta angles, not k): the same bits,
+        a tenth of the time for the 10,000 placements of a 100 x 100 map."""
+        idx = self._index(flat)
+        cos_phi, sin_phi, cos_dir, sin_dir = self._trig_table
+        i, j = idx.get("phi", 0), idx.get("theta", 0)
+        return cos_phi[i], sin_phi[i], cos_dir[i, j], sin_dir[i, j]
+
+    @cached_property
+    def _trig_table(self) -> tuple[np.ndarray, ...]:
+        """:func:`~taskenergy.tasks.placement_trig` on the axes: (n_phi,) twice, (n_phi, n_theta) twice."""
+        phi, theta = np.atleast_1d(self.values["phi"]), np.atleast_1d(self.values["theta"])
+        cos_phi, sin_phi, cos_dir, sin_dir = placement_trig(phi[:, None], theta[None, :])
+        return cos_phi[:, 0], sin_phi[:, 0], cos_dir, sin_dir
+
+    def _index(self, flat: np.ndarray) -> dict[str, np.ndarray]:
+        return dict(zip(self.dims, np.unravel_index(flat, self.shape))) if self.dims else {}
 
     def coords(self) -> dict[str, tuple]:
         """xarray coordinates with units: the dimensions and the fixed values."""
@@ -260,7 +287,7 @@ def energy_map(
     kw = {"breakdown": breakdown, "tei": tei, "lei": lei, "chunk": chunk, "progress": progress}
     refinement = None
     if rtol is None:
-        res = evaluate_placements(robot, task, grid.placement, n, energy=energy, **kw)
+        res = evaluate_placements(robot, task, grid.placement, n, energy=energy, trig=grid.trig, **kw)
     elif not energy:
         raise InputError("rtol: the sample count is chosen by the energies; give n_samples for a TEI-only map")
     else:
@@ -321,7 +348,8 @@ def refined_placements(
         report = progress if not kept else None
         m = task.law.embedded_samples(m)
         r = evaluate_placements(robot, task.model_copy(update={"n_samples": m}), lambda a, b: grid.at(idx[a:b]),
-                                idx.size, progress=report, coarse=True, **kw)  # fmt: skip
+                                idx.size, progress=report, coarse=True, trig=lambda a, b: grid.trig_at(idx[a:b]),
+                                **kw)  # fmt: skip
         return np.stack([r.energy, r.E_c, r.E_e, r.E_r]), r.coarse.T, r, m
 
     def keep(idx: np.ndarray, r: PlacementResults) -> None:

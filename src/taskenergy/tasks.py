@@ -52,12 +52,12 @@ class SegmentTask(ValidatedModel):
         """Time samples [s], shape (n_samples,)."""
         return self.law.time_grid(self.n_samples)
 
-    def endpoints(self, d, phi, theta, z) -> tuple[np.ndarray, np.ndarray]:
+    def endpoints(self, d, phi, theta, z, trig=None) -> tuple[np.ndarray, np.ndarray]:
         """Start and end points (n, 3) [m] of the task placed at (d, phi, theta, z).
 
-        Eq. 21's P_A -> P_B, or P_B -> P_A when ``reverse``.
+        Eq. 21's P_A -> P_B, or P_B -> P_A when ``reverse``; ``trig`` as for :func:`segment_endpoints`.
         """
-        A, B = segment_endpoints(d, phi, theta, z, self.L)
+        A, B = segment_endpoints(d, phi, theta, z, self.L, trig)
         return (B, A) if self.reverse else (A, B)
 
     def operational_trajectory(
@@ -89,8 +89,17 @@ def check_placement(**values: np.ndarray | float) -> None:
             )
 
 
+def placement_trig(phi: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The angles' part of Eq. 21 (Par4 paper): cos phi, sin phi, cos(theta + phi), sin(theta + phi),
+    arrays broadcast from phi, theta [rad].  A grid of placements evaluates it on its axes
+    (:meth:`taskenergy.sweep.Grid.trig_at`): numpy's sin and cos are libm's where the CPU has no
+    AVX-512, 15 ns a value."""
+    return np.cos(phi), np.sin(phi), np.cos(theta + phi), np.sin(theta + phi)
+
+
 def segment_endpoints(
-    d: np.ndarray, phi: np.ndarray, theta: np.ndarray, z: np.ndarray, L: float
+    d: np.ndarray, phi: np.ndarray, theta: np.ndarray, z: np.ndarray, L: float,
+    trig: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Start and end points of a placed segment: Par4 paper, Eq. 21.
 
@@ -101,15 +110,17 @@ def segment_endpoints(
     ----------
     d, phi, theta, z : arrays broadcastable to shape (n,) [m, rad, rad, m].
     L : segment length [m].
+    trig : :func:`placement_trig` of phi, theta if known (each broadcastable to (n,)), else None.
 
     Returns
     -------
     A, B : arrays, shape (n, 3) [m].
     """
     d, phi, theta, z = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (d, phi, theta, z)))
+    cos_phi, sin_phi, cos_dir, sin_dir = placement_trig(phi, theta) if trig is None else trig
     r = 0.5 * L
     A, B = np.empty(d.shape + (3,)), np.empty(d.shape + (3,))
-    for i, (c, u) in enumerate(((d * np.cos(phi), np.cos(theta + phi)), (d * np.sin(phi), np.sin(theta + phi)))):
+    for i, (c, u) in enumerate(((d * cos_phi, cos_dir), (d * sin_phi, sin_dir))):
         A[..., i], B[..., i] = c - r * u, c + r * u  # by column: np.stack of the rows cost twice as much
     A[..., 2], B[..., 2] = z, z
     return A, B
