@@ -199,3 +199,19 @@ def test_any_valid_law_moves_rest_to_rest(robot_name, space, kind, log_T, accel,
     assert res.feasible
     scale = max(abs(v) for v in res.breakdown.values())
     assert abs(res.breakdown["kinetic"]) <= 1e-4 * scale, res.breakdown
+
+
+def test_a_maps_coordinates_are_xarrays_own():
+    """The map's coordinates with their indexes made by hand (sweep.indexed_coordinates) give the
+    Dataset that xarray makes from the same tuples: values, attributes, indexes, selection."""
+    import xarray as xr
+
+    from taskenergy.sweep import Grid, indexed_coordinates
+
+    grid = Grid.build(d=np.linspace(0.1, 0.7, 5), phi=np.linspace(0, 1, 3), theta=np.linspace(0, np.pi, 4), z=-0.1)
+    coords = grid.coords() | {"motor": ("motor", ["theta1", "theta2", "q3"])}
+    data = {"energy": (grid.dims, np.arange(grid.size, dtype=float).reshape(grid.shape), {"units": "J"})}
+    ours = xr.Dataset(data, coords=indexed_coordinates(coords))
+    theirs = xr.Dataset(data, coords=coords)
+    assert ours.identical(theirs) and list(ours.indexes) == list(theirs.indexes)
+    assert ours.energy.sel(d=0.4, theta=np.pi, phi=0.5).item() == theirs.energy.sel(d=0.4, theta=np.pi, phi=0.5).item()

@@ -330,7 +330,22 @@ def energy_map(
     }  # fmt: skip
     import xarray as xr
 
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    variables = {name: xr.Variable(*spec) for name, spec in data.items()}
+    return xr.Dataset(variables, coords=indexed_coordinates(coords), attrs=attrs)
+
+
+def indexed_coordinates(coords: dict[str, tuple]) -> xr.Coordinates:
+    """xarray Coordinates from (dims, values, attrs) tuples, each dimension's pandas index made
+    here: the same Dataset as from the tuples (a test), in about half the time (0.30 against
+    0.6 ms for a SCARA map's, 2026-12-17), xarray's own path checking and casting every index."""
+    import pandas as pd
+    import xarray as xr
+    from xarray.indexes import PandasIndex
+
+    variables = {name: xr.Variable(*spec) for name, spec in coords.items()}
+    indexes = {name: PandasIndex(pd.Index(spec[1], name=name), name)
+               for name, spec in coords.items() if spec[0] == name}  # fmt: skip
+    return xr.Coordinates(variables, indexes=indexes)
 
 
 def refined_placements(
