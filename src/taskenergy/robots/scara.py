@@ -764,19 +764,22 @@ def _scara_motion_inertia(k, q, qd, dq, work, aux, m):
 def _ik_kernel(k, p, out):
     """Joint positions out (n, 3) (theta_1, theta_2, q3) of the tool positions p (n, 3), NaN
     outside the workspace.  The angles from the polynomial :func:`~taskenergy.sincos.atan2` in a
-    loop of their own, over rows and into rows, which a third loop copies to ``out``: with p
-    read or ``out`` written by point in the loop of the angles, it did not vectorise (20,000
-    points 1.0-1.1 ms against 0.33, 2026-12-17)."""
+    loop of their own, over rows of sin and cos (theta_1's, then theta_2's: one call to compile)
+    and into a row, which a third loop copies to ``out``: with p read or ``out`` written by point
+    in the loop of the angles, it did not vectorise (20,000 points 1.0-1.1 ms against 0.33,
+    2026-12-17)."""
     n = p.shape[0]
-    rows = np.empty((7, n))  # cos, sin of theta_1 and theta_2, q3, theta_1, theta_2
+    rows = np.empty((3, 2 * n))  # sin, cos and the angle: theta_1 in the first n, theta_2 after
+    q3 = np.empty(n)
     for a in range(n):
-        c1, s1, c2, s2, q3, _ = inverse_kinematics_point(p[a, 0], p[a, 1], p[a, 2], k.a1, k.a2, k.z0, k.elbow)
-        bad = np.nan if not in_workspace(c2, q3, k.c2_min, k.q3_max) else 0.0
-        rows[0, a], rows[1, a], rows[2, a], rows[3, a], rows[4, a] = c1 + bad, s1 + bad, c2 + bad, s2 + bad, q3 + bad
+        c1, s1, c2, s2, q3_a, _ = inverse_kinematics_point(p[a, 0], p[a, 1], p[a, 2], k.a1, k.a2, k.z0, k.elbow)
+        bad = np.nan if not in_workspace(c2, q3_a, k.c2_min, k.q3_max) else 0.0
+        rows[0, a], rows[1, a], rows[0, n + a], rows[1, n + a] = s1 + bad, c1 + bad, s2 + bad, c2 + bad
+        q3[a] = q3_a + bad
+    for i in range(2 * n):
+        rows[2, i] = atan2(rows[0, i], rows[1, i])
     for a in range(n):
-        rows[5, a], rows[6, a] = atan2(rows[1, a], rows[0, a]), atan2(rows[3, a], rows[2, a])
-    for a in range(n):
-        out[a, 0], out[a, 1], out[a, 2] = rows[5, a], rows[6, a], rows[4, a]
+        out[a, 0], out[a, 1], out[a, 2] = rows[2, a], rows[2, n + a], q3[a]
 
 
 @entry
