@@ -223,7 +223,7 @@ class Grid:
     def trig_at(self, flat: np.ndarray) -> tuple[np.ndarray, ...]:
         """:func:`~taskenergy.tasks.placement_trig` of the flat grid points ``flat`` (k,), gathered
         from its values on the phi and theta axes (n_phi x n_theta angles, not k): the same bits,
-        a tenth of the time for the 10,000 placements of a 100 x 100 map."""
+        0.12 against 0.48 ms for the 10,000 placements of a 100 x 100 map (2026-12-17)."""
         idx = self._index(flat)
         cos_phi, sin_phi, cos_dir, sin_dir = self._trig_table
         i, j = idx.get("phi", 0), idx.get("theta", 0)
