@@ -559,10 +559,11 @@ def scara_operational(k, p, pd, pdd, work, out, full):
         )
         for j in range(3):
             out[3, j, t], out[4, j, t], out[5, j, t] = tau[j], tg[j], tf[j]
-    if full:  # the joint angles only for histories
+    if full:  # a loop of its own, for histories only: libm's arctan2 keeps it scalar, and compiles
+        # faster than the inlined polynomial :func:`~taskenergy.sincos.atan2` of the map's end points
         for t in range(p.shape[1]):
             c1, s1, c2, s2, q3, _ = inverse_kinematics_point(p[0, t], p[1, t], p[2, t], k.a1, k.a2, k.z0, k.elbow)
-            out[0, 0, t], out[0, 1, t], out[0, 2, t] = atan2(s1, c1), atan2(s2, c2), q3
+            out[0, 0, t], out[0, 1, t], out[0, 2, t] = np.arctan2(s1, c1), np.arctan2(s2, c2), q3
     return True
 
 
