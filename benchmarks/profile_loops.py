@@ -131,10 +131,12 @@ def main() -> None:
     ap.add_argument("map", choices=sorted(MAPS), help="a map of bench_speed.MAPS")
     ap.add_argument("--tei", action="store_true", help="the TEI map instead of the energy map")
     ap.add_argument("--maps", type=int, default=40, help="maps sampled, >= 1")
-    ap.add_argument("--share", type=float, default=2.0, help="least share of the samples [%%] of a loop shown")
+    ap.add_argument("--share", type=float, default=2.0, help="least share of the samples [%%] of a loop shown, 0 .. 100")
     args, _ = ap.parse_known_args()
     if args.maps < 1:
         ap.error("--maps: at least 1")
+    if not 0.0 <= args.share <= 100.0:  # False for NaN too
+        ap.error(f"--share {args.share}: allowed 0 .. 100 [%]")
     if "--child" in sys.argv:
         return child(MAPS[args.map], args.tei, args.maps)
     missing = [tool for tool in ("perf", "objdump") if shutil.which(tool) is None]
