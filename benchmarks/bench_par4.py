@@ -86,7 +86,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from taskenergy import get_robot, parallel
-    from taskenergy.pipeline import SCRATCH_ROWS, run_pipeline, vector_padded
+    from taskenergy.pipeline import SCRATCH_ROWS, result_rows, run_pipeline, vector_padded
     from taskenergy.sweep import Grid, energy_map
     from taskenergy.tasks import SegmentTask
 
@@ -124,7 +124,7 @@ def main() -> None:
     for row, h in enumerate(("q", "qd", "qdd", "tau")):
         b[row, :, :n] = one.history[h][0].T
     b[:, :, n:] = b[:, :, n - 1 : n]  # the padding: the last sample again
-    res = tuple(np.zeros((g.size, m)) for m in (4, 4, 4, 2, 0, 4, 4, 4, 4))  # no breakdown, like a map
+    res = result_rows(g.size, robot.n_joints, breakdown=False, coarse=False)  # like a map
     parts["energy alone"] = lambda: energy(k, b, w, np.zeros(m), dr, res, np.zeros((SCRATCH_ROWS, m)), n)
     x = 1.0 + np.random.default_rng(0).random((4, m))
     parts["the hook's roots and divisions alone"] = lambda: floor(x, np.zeros((9, m)), g.size)

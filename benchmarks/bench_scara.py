@@ -30,7 +30,7 @@ from taskenergy._jit import kernel
 from taskenergy.indexes import trajectory_energy_index
 from taskenergy.motion import MotionLaw
 from taskenergy.pipeline import (SCRATCH_ROWS, _trajectory_energy, joint_endpoints, joint_line, operational_line,
-                                 run_segment, vector_padded)
+                                 result_rows, run_segment, vector_padded)
 from taskenergy.robots.base import WORK_ROWS, joint_trajectory, operational_trajectory
 from taskenergy.robots.scara import mass_matrix
 from taskenergy.sincos import sincos
@@ -125,7 +125,7 @@ def main() -> None:
             qA, qB = joint_endpoints(robot, A, B)
             hook = lambda: _joint_hook(k, qA, qB, s, sd, sdd, b)  # noqa: E731
         feasible = hook()
-        res = tuple(np.zeros((1, m)) for m in (3, 3, 3, 2, 0, 3, 3, 3, 4))
+        res = result_rows(1, robot.n_joints, breakdown=False, coarse=False)
         scratch = np.zeros((SCRATCH_ROWS, s.size))
         rows = {
             "energy_map": lambda: energy_map(robot, task, **GRID),

@@ -7,10 +7,14 @@ import numpy as np
 import pytest
 
 from taskenergy.cases import cases_for
+from taskenergy.energy import BREAKDOWN_TERMS
 from taskenergy.errors import InputError
+from taskenergy.motion import MotionLaw
+from taskenergy.pipeline import run_segment
 from taskenergy.robots import get_robot
 from taskenergy.sampling import MERGE_SAMPLES, MIN_SAMPLES, refine, schedule, start_samples
 from taskenergy.sweep import energy_map, simulate
+from taskenergy.tasks import SegmentTask
 
 
 def _trapezoid(f, m: int) -> float:
@@ -30,7 +34,7 @@ def test_refinement_meets_rtol_on_known_integrals():
         m += 1 - m % 2  # odd: every other node is the grid of twice the step
         e = np.array([_trapezoid(lambda t, k=k: np.exp(k * t), m) for k in a[idx]])
         e2 = np.array([_trapezoid(lambda t, k=k: np.exp(k * t), (m + 1) // 2) for k in a[idx]])
-        return np.stack([e, e]), np.stack([e2, e2]), e, m
+        return np.stack([e2 - e]), np.abs(e), e, m
 
     def keep(idx, e):
         kept[idx] = e
@@ -61,17 +65,22 @@ def test_a_small_group_joins_the_next_larger_count():
 
 
 def test_par4_map_meets_rtol_against_a_10000_sample_reference():
+    """Every energy the map reports (the totals, each motor's E_c, the breakdown terms) is within
+    rtol of the energy scale of a 10,000-sample reference, and the estimate is not below the error."""
     robot = get_robot("par4")
     case = cases_for("par4")["1"]
     grid = case.grid(8)
-    reference = energy_map(robot, case.task(10_000, None, None), **grid)
-    ds = energy_map(robot, case.task(None, None, None), **grid, rtol=1e-3)
+    reference = energy_map(robot, case.task(10_000, None, None), **grid, breakdown=True)
+    ds = energy_map(robot, case.task(None, None, None), **grid, rtol=1e-3, breakdown=True)
     scale = np.maximum(np.abs(reference.energy), np.abs(reference.E_c))
-    for name in ("energy", "E_c", "E_e", "E_r"):
-        assert float(np.nanmax(np.abs(ds[name] - reference[name]) / scale)) <= 1e-3, name
+    names = ["energy", "E_c", "E_e", "E_r", "E_c_motor", *(v for v in ds.data_vars if v.startswith("breakdown_"))]
+    assert len(names) == 5 + 8
+    errors = {v: np.abs(ds[v] - reference[v]) / scale for v in names}
+    for name, err in errors.items():
+        assert float(err.max()) <= 1e-3, name
     assert bool((ds.feasible == reference.feasible).all())
     # the estimate is honest: never below the true error, and not wildly above it
-    true = np.max([np.abs(ds[v] - reference[v]).values / scale.values for v in ("energy", "E_c", "E_e", "E_r")], axis=0)
+    true = np.max([(err.max("motor") if "motor" in err.dims else err).values for err in errors.values()], axis=0)
     estimate = ds.error_estimate.values
     assert np.all(estimate[np.isfinite(true)] >= true[np.isfinite(true)])
     assert np.nanmedian(estimate / true) < 20
@@ -94,3 +103,58 @@ def test_bad_rtol_is_named():
     case = cases_for("scara")["poly3-joint"]
     with pytest.raises(InputError, match="rtol"):
         energy_map(robot, case.task(None, None, None), **case.grid(3), rtol=0.0)
+
+
+@pytest.mark.parametrize(
+    "name, space, A, B",
+    [
+        ("scara", "operational", [[0.35, 0.1, -0.1], [0.3, -0.2, -0.1]], [[0.45, 0.25, -0.1], [0.1, 0.35, -0.1]]),
+        ("scara", "joint", [[0.35, 0.1, -0.1]], [[0.45, 0.25, -0.1]]),
+        ("par4", "operational", [[0.1, 0.05, -0.9]], [[0.2, -0.05, -0.9]]),
+    ],
+)
+def test_twice_the_step_is_every_other_node(name, space, A, B):
+    """E_2h of every reported energy (the totals, each motor's E_c, the breakdown terms), which
+    the estimate compares with E_h, is the trapezoidal integral on every other node: the energies
+    of a run with half the samples, within 1e-6 of the energy scale (the end samples' one-sided
+    limits extrapolate from nearer neighbours), against 1e-4 between the two steps."""
+    robot, mode = get_robot(name), get_robot(name).regeneration
+    law = MotionLaw(kind="poly3", T=0.8)
+    m = law.embedded_samples(101)
+    A, B = np.array(A), np.array(B)
+    fine = run_segment(robot, SegmentTask(law=law, n_samples=m, space=space), A, B, coarse=True).energy
+    half = run_segment(robot, SegmentTask(law=law, n_samples=(m + 1) // 2, space=space), A, B).energy
+    rows = fine.reported(mode)
+    assert rows.shape[0] == 4 + robot.n_joints + len(BREAKDOWN_TERMS)
+    assert np.array_equal(rows[4:4 + robot.n_joints], fine.E_c.T)
+    scale = np.maximum(np.abs(rows[0]), np.abs(rows[1]))
+    twice, other = fine.with_twice_the_step().reported(mode), half.reported(mode)
+    assert np.max(np.abs(twice - other) / scale) < 1e-6
+    assert np.max(np.abs(rows - other) / scale) > 1e-5
+
+
+def test_the_estimate_bounds_every_reported_energy():
+    """A placement's error estimate is the largest |E_2h - E_h| / scale over every energy the map
+    reports: each motor's E_c and each breakdown term too, which at some placements change more
+    between the two steps than the totals do."""
+    robot = get_robot("scara")
+    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8))
+    grid = dict(d=np.linspace(0.1, 0.7, 8), phi=0.0, theta=np.linspace(0, np.pi, 8), z=-0.1)
+    ds = energy_map(robot, task, **grid, rtol=1e-3, breakdown=True).stack(p=("d", "theta"))
+    ok = np.isfinite(ds.error_estimate.values)
+    assert ok.sum() > 20
+    totals, parts, estimate = [], [], []
+    for m in np.unique(ds.n_samples.values[ok]):
+        at = ds.isel(p=np.flatnonzero(ok & (ds.n_samples.values == m)))
+        A, B = task.endpoints(at.d.values, at.phi.values, at.theta.values, at.z.values)
+        e = run_segment(robot, task.model_copy(update={"n_samples": int(m)}), A, B, coarse=True).energy
+        h2, mode = e.with_twice_the_step(), robot.regeneration
+        scale = np.maximum(np.abs(e.drawn(mode)), np.abs(e.E_c.sum(axis=1)))
+        totals.append(np.max(np.abs(h2.reported(mode)[:4] - e.reported(mode)[:4]), axis=0) / scale)
+        terms = e.breakdown_of(mode).items()
+        changes = [np.abs(h2.E_c - e.E_c).T, *(np.abs(h2.breakdown_of(mode)[k] - v)[None] for k, v in terms)]
+        parts.append(np.max(np.vstack(changes), axis=0) / scale)
+        estimate.append(at.error_estimate.values)
+    totals, parts, estimate = (np.concatenate(x) for x in (totals, parts, estimate))
+    assert np.all(estimate >= np.maximum(totals, parts) * (1 - 1e-9))
+    assert np.any(parts > totals * 1.5)

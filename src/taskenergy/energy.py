@@ -113,9 +113,10 @@ class EnergyArrays:
     tau_sq : (n, n_joints) [N^2 m^2 s] integral of the squared rigid-body joint
         torque (tau without joint friction), for :func:`torque_index`.
     feasible : (n,) bool; infeasible rows are NaN.
-    coarse : (n, 4) [J] with twice the time step (for the error estimate,
-        :mod:`taskenergy.sampling`): E_c and E_r summed over the motors, the
-        bus's E_c and E_r; (n, 0) when not computed.
+    coarse : (n, 2 n_joints + 2 [+ 7]) [J] with twice the time step (for the error estimate,
+        :mod:`taskenergy.sampling`): E_c and E_r of each motor, the bus's E_c and E_r [and the
+        breakdown terms but ``dumped``, when computed]; (n, 0) when not computed
+        (:meth:`with_twice_the_step`).
     """
 
     E_c: np.ndarray
@@ -161,11 +162,25 @@ class EnergyArrays:
             np.logical_and.reduce([p.feasible for p in parts]), add("tau_sq"), add("coarse"),
         )  # fmt: skip
 
-    def drawn_coarse(self, regeneration: str) -> np.ndarray:
-        """The (drawn, E_c, E_e, E_r) totals [J], shape (4, n), with twice the time step."""
-        c, r = self.coarse[:, 0], self.coarse[:, 1]
-        drawn = {"none": c, "per_axis": c - r, "shared_bus": self.coarse[:, 2]}[regeneration]
-        return np.stack([drawn, c, c - r, r])
+    def with_twice_the_step(self) -> EnergyArrays:
+        """The energies integrated with twice the time step, from ``coarse`` (E_e = E_c - E_r);
+        peaks, tau_sq and feasibility are this result's."""
+        n_j, c = self.E_c.shape[1], self.coarse
+        E_c, E_r, terms = c[:, :n_j], c[:, n_j:2 * n_j], c[:, 2 * n_j + 2:]
+        return EnergyArrays(
+            E_c, E_c - E_r, E_r, c[:, 2 * n_j], c[:, 2 * n_j + 1],
+            {name: terms[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])} if terms.shape[1] else {},
+            self.peak_torque, self.peak_current, self.feasible, self.tau_sq, c[:, :0],
+        )  # fmt: skip
+
+    def reported(self, regeneration: str) -> np.ndarray:
+        """Every energy a result reports [J], shape (k, n): the drawn energy, E_c, E_e and E_r
+        summed over the motors, E_c of each motor, then the breakdown terms (if computed), in the
+        order of :data:`BREAKDOWN_TERMS`; the energies whose accuracy ``rtol`` bounds
+        (:mod:`taskenergy.sampling`)."""
+        totals = [self.drawn(regeneration), motor_sum(self.E_c), motor_sum(self.E_e), motor_sum(self.E_r)]
+        terms = list(self.breakdown_of(regeneration).values()) if self.breakdown else []
+        return np.vstack([*totals, *self.E_c.T, *terms])
 
     def torque_index(self, duration: float) -> np.ndarray:
         """Gravity-aware torque index [N m], (n,): the RMS rigid-body joint torque over ``duration`` [s],

@@ -151,6 +151,28 @@ def _limit_at_rest(b, j, k, nb, nb2, Kr):
     return np.sign(qd_nb) * 2.0 * SPEED_AT_REST / Kr, tau_f
 
 
+@kernel
+def _breakdown_sums(b, j, c, w):
+    """The breakdown terms of joint j (copper, friction, gravity, kinetic, gearbox, driver, emf)
+    [J] integrated with the weights w (m,) over the histories b (:func:`_integrands`).
+
+    A loop of its own, run only when the terms are asked for: 7 more sums in the loop of the
+    energies slowed a SCARA map by 12 %; the sums in registers, not in an array.
+    """
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = 0.0
+    for k in range(w.shape[0]):
+        wk = w[k]
+        _, _, _, t0, t1, t2, t3, t4, t5, t6, _, _ = _integrands(b, j, k, c)
+        s0 += wk * t0
+        s1 += wk * t1
+        s2 += wk * t2
+        s3 += wk * t3
+        s4 += wk * t4
+        s5 += wk * t5
+        s6 += wk * t6
+    return s0, s1, s2, s3, s4, s5, s6
+
+
 @routine
 def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
     """Integrate the drive chain of placement ``a`` (Par4 paper, Eqs. 16-20).
@@ -166,8 +188,10 @@ def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
     dr : drive constants (K_r, eta_r, gear_printed, I_m, f_v, f_s, K_t, K_e,
     R, eta_d, regen), each (n_joints,); res : (E_c, E_e, E_r, E_bus, parts,
     peak_tau, peak_i, tau_sq, coarse) result rows to fill, parts (n, 7) the breakdown
-    terms (or (n, 0): none computed), coarse (n, 4) the sums
-    of E_c, E_r over the motors and the bus's E_c, E_r with w2; scratch : (:data:`SCRATCH_ROWS`, n).
+    terms (or (n, 0): none computed), coarse (n, 2 n_joints + 2 [+ 7]) the same with w2: E_c
+    and E_r of each motor, the bus's E_c and E_r [and the breakdown terms, if coarse has their
+    columns] (:meth:`~taskenergy.energy.EnergyArrays.with_twice_the_step`);
+    scratch : (:data:`SCRATCH_ROWS`, n).
     Joint by joint along the samples, two loops: the drive chain into ``scratch`` (one long
     chain of dependent operations a sample, which the processor overlaps across samples
     better in a loop of its own; docs/model-notes.md, "Loops the latency bounds"), then the
@@ -181,12 +205,14 @@ def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
     n_j, n_m = b.shape[1], b.shape[2]
     bus, power, torque_sq, current = scratch[0, :n_m], scratch[1, :n_m], scratch[2, :n_m], scratch[3, :n_m]
     breakdown = parts.shape[1] > 0
-    ec2 = er2 = 0.0
+    twice = 2 if coarse.shape[1] > 2 * n_j + 2 else 1  # the breakdown terms with w, and with w2
     for m in range(parts.shape[1]):
         parts[a, m] = 0.0
+    for m in range(2 * n_j + 2, coarse.shape[1]):
+        coarse[a, m] = 0.0
     bus[:] = 0.0
     for j in range(n_j):
-        ec = er = ee = sq = 0.0
+        ec = er = ee = sq = ec2 = er2 = 0.0
         top_tau = top_i = 0  # the peaks' bits
         # constants in locals: loop-invariant for the compiler (no aliasing with scratch)
         c = (K_r[j], eta_r[j], gear_printed[j], I_m[j], f_v[j], f_s[j], K_t[j], K_e[j], R[j], eta_d[j], regen[j])
@@ -217,25 +243,16 @@ def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
             sq += wk * torque_sq[k]
             top_tau = max(top_tau, magnitude_bits(b[3, j, k]))
             top_i = max(top_i, magnitude_bits(current[k]))
-        if breakdown:  # a loop of its own: 7 more sums in the loop above slowed a SCARA map by 12 %
-            s0 = s1 = s2 = s3 = s4 = s5 = s6 = 0.0  # copper .. emf, in registers (not parts[a, m])
-            for k in range(n_m):
-                wk = w[k]
-                _, _, _, t0, t1, t2, t3, t4, t5, t6, _, _ = _integrands(b, j, k, c)
-                s0 += wk * t0
-                s1 += wk * t1
-                s2 += wk * t2
-                s3 += wk * t3
-                s4 += wk * t4
-                s5 += wk * t5
-                s6 += wk * t6
-            parts[a, 0] += s0
-            parts[a, 1] += s1
-            parts[a, 2] += s2
-            parts[a, 3] += s3
-            parts[a, 4] += s4
-            parts[a, 5] += s5
-            parts[a, 6] += s6
+        for second in range(twice if breakdown else 0):  # a loop of its own (_breakdown_sums)
+            dst, first = (coarse, 2 * n_j + 2) if second else (parts, 0)
+            s0, s1, s2, s3, s4, s5, s6 = _breakdown_sums(b, j, c, w2 if second else w)
+            dst[a, first] += s0
+            dst[a, first + 1] += s1
+            dst[a, first + 2] += s2
+            dst[a, first + 3] += s3
+            dst[a, first + 4] += s4
+            dst[a, first + 5] += s5
+            dst[a, first + 6] += s6
         for e in range(2):  # the holding values back: the histories show the state at t = 0 and T
             b[1, j, ends[e]] = held[e][0]
             b[3, j, ends[e]] = held[e][1]
@@ -247,6 +264,8 @@ def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
         tau_sq[a, j] = sq
         peak_tau[a, j] = bits_value(top_tau)
         peak_i[a, j] = bits_value(top_i)
+        coarse[a, j] = ec2
+        coarse[a, n_j + j] = er2
     bus_c = bus_r = bus_c2 = bus_r2 = 0.0
     for k in range(n_m):
         bus_c += w[k] * max(bus[k], 0.0)
@@ -255,10 +274,8 @@ def _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n_t):
         bus_r2 += w2[k] * max(-bus[k], 0.0)
     E_bus[a, 0] = bus_c
     E_bus[a, 1] = bus_r
-    coarse[a, 0] = ec2
-    coarse[a, 1] = er2
-    coarse[a, 2] = bus_c2
-    coarse[a, 3] = bus_r2
+    coarse[a, 2 * n_j] = bus_c2
+    coarse[a, 2 * n_j + 1] = bus_r2
 
 
 @kernel
@@ -424,6 +441,17 @@ def run_pipeline(
                        breakdown=breakdown)  # fmt: skip
 
 
+def result_rows(n: int, n_joints: int, breakdown: bool, coarse: bool) -> tuple[np.ndarray, ...]:
+    """The result rows :func:`_trajectory_energy` fills for n placements, zeros: (E_c, E_e, E_r,
+    E_bus, parts, peak_tau, peak_i, tau_sq, coarse), shapes as it documents; the breakdown terms'
+    columns only with ``breakdown``, and their coarse ones only with ``coarse`` too."""
+    per_motor = tuple(np.zeros((n, n_joints)) for _ in range(3))
+    parts = np.zeros((n, N_PARTS if breakdown else 0))
+    peaks = tuple(np.zeros((n, n_joints)) for _ in range(3))
+    twice = np.zeros((n, 2 * n_joints + 2 + (N_PARTS if breakdown and coarse else 0)))
+    return (*per_motor, np.zeros((n, 2)), parts, *peaks, twice)
+
+
 def run_segment(
     robot: RobotModel, task: SegmentTask, A: np.ndarray, B: np.ndarray, history: bool = False,
     coarse: bool = False, breakdown: bool = True,
@@ -431,18 +459,17 @@ def run_segment(
     """Energy of rest-to-rest moves from A to B, each (n, 3) [m], with the law of ``task``.
 
     ``task.L`` is not used: the length is |B - A| (zero for a dwell at rest).  With ``coarse``
-    (``task.n_samples`` from :meth:`MotionLaw.embedded_samples`) the energies are also
-    integrated with twice the step, into ``energy.coarse``.  Without ``breakdown`` the energy
-    terms are not integrated (``energy.breakdown`` is empty); the energies are the same bits.
+    (``task.n_samples`` from :meth:`MotionLaw.embedded_samples`) the energies, and the breakdown
+    terms if asked for, are also integrated with twice the step, into ``energy.coarse``.  Without
+    ``breakdown`` the energy terms are not integrated (``energy.breakdown`` is empty); the energies
+    are the same bits.
     """
     t, s, sd, sdd, w = task.law.sample(task.n_samples)
     w2 = task.law.coarse_weights(task.n_samples) if coarse else np.zeros(t.size)
     s, sd, sdd, w, w2 = vector_padded(s, sd, sdd, w, w2)
     n, n_j = A.shape[0], robot.n_joints
-    E_c, E_e, E_r = (np.zeros((n, n_j)) for _ in range(3))
-    E_bus, parts = np.zeros((n, 2)), np.zeros((n, N_PARTS if breakdown else 0))
-    peak_tau, peak_i, tau_sq = np.zeros((n, n_j)), np.zeros((n, n_j)), np.zeros((n, n_j))
-    res = (E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, np.zeros((n, 4)))
+    res = result_rows(n, n_j, breakdown, coarse)
+    E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, _ = res
     ok = np.zeros(n, dtype=np.bool_)
     hist = np.zeros((n, t.size, len(HISTORY), n_j) if history else (0, 0, 0, 0))
     pos = np.zeros((n, 3, t.size) if history else (0, 3, 0))

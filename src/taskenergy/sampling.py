@@ -10,8 +10,10 @@ integrates with every other node, twice the step
 motor's power changes sign inside a step make the constant of h^2 differ
 between the two grids, so the estimate kept is |E_2h - E_h| itself, three
 times the asymptotic one, and a placement is done when it is at most
-``rtol`` for every reported total (drawn energy, E_c, E_e, E_r), relative
-to the placement's energy.  The first pass uses
+``rtol`` for every energy it reports (the totals: drawn energy, E_c, E_e, E_r;
+E_c of each motor; the breakdown terms when asked for:
+:meth:`~taskenergy.energy.EnergyArrays.reported`), relative to the
+placement's energy.  The first pass uses
 :func:`start_samples`, the count that meets rtol on typical moves of the
 papers' robots.  A placement that does not meet it is recomputed with the
 count its estimate predicts (the error falls as h^2: sqrt(estimate / rtol)
@@ -92,18 +94,17 @@ def check_rtol(rtol: float) -> None:
         raise InputError(f"rtol = {rtol}: must be a finite number in [1e-8, 0.1] (relative)")
 
 
-def richardson_error(coarse: np.ndarray, fine: np.ndarray) -> np.ndarray:
-    """Estimated relative error |E_2h - E_h| / scale of the fine energies (a bound
-    three times the asymptotic Richardson estimate, see the module notes).
+def richardson_error(difference: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Estimated relative error |E_2h - E_h| / scale (a bound three times the asymptotic
+    Richardson estimate, see the module notes).
 
-    ``coarse``, ``fine`` : (k, n) energies [J] with twice the step and with the step, row 0 the
-    drawn energy and row 1 E_c; the scale is max(|energy|, |E_c|) of ``fine``.
-    Returns (n,), the largest over the k energies; NaN where either is not finite.
+    ``difference`` : (k, n) E_2h - E_h [J] of k energies with twice the step and with the step;
+    ``scale`` : (n,) [J] the placements' energy scale, max(|energy|, |E_c|) with the step.
+    Returns (n,), the largest over the k energies; NaN where any is not finite.
     """
-    scale = np.maximum(np.abs(fine[0]), np.abs(fine[1]))
     with np.errstate(divide="ignore", invalid="ignore"):
-        err = np.max(np.abs(coarse - fine), axis=0) / scale
-    ok = np.all(np.isfinite(coarse) & np.isfinite(fine), axis=0)
+        err = np.max(np.abs(difference), axis=0) / scale
+    ok = np.all(np.isfinite(difference), axis=0) & np.isfinite(scale)
     return np.where(ok, np.where(scale > 0, err, 0.0), np.nan)
 
 
@@ -136,10 +137,10 @@ def refine(
     """Refine the samples of ``n`` placements until each one's estimate is at most rtol.
 
     ``evaluate(m, idx)`` computes placements ``idx`` with about ``m`` samples and
-    returns their (k, len(idx)) energies, the same with twice the step, a
-    payload and the samples it used; ``keep(idx, payload)`` stores a payload as
-    those placements' result (a later call overwrites).  A placement's sample count
-    only grows, so the result kept is its finest.
+    returns, for k energies, their (k, len(idx)) change E_2h - E_h with twice the step, the
+    placements' energy scale (len(idx),) (:func:`richardson_error`), a payload and the samples
+    it used; ``keep(idx, payload)`` stores a payload as those placements' result (a later call
+    overwrites).  A placement's sample count only grows, so the result kept is its finest.
     """
     check_rtol(rtol)
     samples, error = np.zeros(n, dtype=int), np.full(n, np.nan)
@@ -149,9 +150,9 @@ def refine(
     while pending:
         m = min(pending)
         idx = pending.pop(m)
-        fine, coarse, payload, used = evaluate(m, idx)
+        difference, scale, payload, used = evaluate(m, idx)
         keep(idx, payload)
-        est = richardson_error(coarse, fine)
+        est = richardson_error(difference, scale)
         samples[idx], error[idx] = used, est
         start = start or used
         again = est > rtol  # NaN (infeasible) is not refined

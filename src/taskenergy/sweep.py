@@ -55,7 +55,8 @@ class PlacementResults:
     within_limits : (n,) bool, peak torques and currents within the robot's limits;
     torque_index : (n,) [N m] the gravity-aware RMS rigid-body torque (:func:`~taskenergy.energy.torque_index`);
     TEI : (n,) Trajectory Energy Index (or empty);
-    coarse : (n, 4) [J] energy, E_c, E_e, E_r with twice the time step (or empty).
+    coarse : (n, k) [J] E_2h - E_h, every reported energy with twice the time step less with the
+    step (:meth:`~taskenergy.energy.EnergyArrays.reported`; or empty).
     """
 
     energy: np.ndarray
@@ -93,7 +94,8 @@ def evaluate_placements(
     (stop - start,), of placements ``start`` to ``stop``, and ``trig(start, stop)``, if given,
     their :func:`~taskenergy.tasks.placement_trig` (for a segment's end points); ``progress(k)`` is
     called after each chunk with the number of placements done in it;
-    ``coarse`` adds the energies with twice the time step (for :mod:`taskenergy.sampling`).
+    ``coarse`` adds how much every reported energy changes with twice the time step (for
+    :mod:`taskenergy.sampling`).
     Results not asked for are empty arrays.  A placement is feasible when
     every quantity computed for it is.
     """
@@ -103,7 +105,8 @@ def evaluate_placements(
         E_c_motor=np.empty((m, n_j)), peak_torque=np.empty((m, n_j)),
         breakdown={k: np.empty(m) for k in BREAKDOWN_TERMS} if breakdown else {},
         feasible=np.ones(n, dtype=bool), within_limits=np.ones(n, dtype=bool),
-        torque_index=np.empty(m), TEI=np.empty(n if tei else 0), coarse=np.empty((m if coarse else 0, 4)),
+        torque_index=np.empty(m), TEI=np.empty(n if tei else 0),
+        coarse=np.empty((m if coarse else 0, 4 + n_j + (len(BREAKDOWN_TERMS) if breakdown else 0))),
     )  # fmt: skip
     mode = robot.regeneration
     for start in range(0, n, chunk):
@@ -123,7 +126,7 @@ def evaluate_placements(
             out.within_limits[s] = within_limits(robot, e.peak_torque, e.peak_current)
             out.torque_index[s] = e.torque_index(task.law.T if isinstance(task, SegmentTask) else task.duration())
             if coarse:
-                out.coarse[s] = e.drawn_coarse(mode).T
+                out.coarse[s] = (e.with_twice_the_step().reported(mode) - e.reported(mode)).T
             for k, v in (e.breakdown_of(mode) if breakdown else {}).items():
                 out.breakdown[k][s] = v
         if tei:
@@ -365,7 +368,7 @@ def refined_placements(
         r = evaluate_placements(robot, task.model_copy(update={"n_samples": m}), lambda a, b: grid.at(idx[a:b]),
                                 idx.size, progress=report, coarse=True, trig=lambda a, b: grid.trig_at(idx[a:b]),
                                 **kw)  # fmt: skip
-        return np.stack([r.energy, r.E_c, r.E_e, r.E_r]), r.coarse.T, r, m
+        return r.coarse.T, np.maximum(np.abs(r.energy), np.abs(r.E_c)), r, m
 
     def keep(idx: np.ndarray, r: PlacementResults) -> None:
         if not kept:
@@ -422,13 +425,14 @@ class TrajectoryResult:
 
 
 def samples_for(
-    robot: RobotModel, task: SegmentTask, where: dict[str, float], rtol: float | None
+    robot: RobotModel, task: SegmentTask, where: dict[str, float], rtol: float | None, breakdown: bool = False
 ) -> tuple[SegmentTask, float]:
     """The task with the sample count ``rtol`` chooses at one placement ``where`` (d, phi, theta, z
-    [m, rad]) and its estimated relative error; unchanged and NaN without ``rtol``."""
+    [m, rad]) and its estimated relative error; unchanged and NaN without ``rtol``.  With
+    ``breakdown`` the breakdown terms too are within rtol (for a result that reports them)."""
     if rtol is None:
         return task, float("nan")
-    _, refinement = refined_placements(robot, task, Grid.build(**where), rtol)
+    _, refinement = refined_placements(robot, task, Grid.build(**where), rtol, breakdown=breakdown)
     return task.model_copy(update={"n_samples": int(refinement.n_samples[0])}), float(refinement.error_estimate[0])
 
 
@@ -444,7 +448,7 @@ def simulate(
     ``n_samples`` and ``error_estimate`` of the result say what was used.
     """
     check_placement(d=d, phi=phi, theta=theta, z=z)
-    task, error = samples_for(robot, task, dict(d=d, phi=phi, theta=theta, z=z), rtol)
+    task, error = samples_for(robot, task, dict(d=d, phi=phi, theta=theta, z=z), rtol, breakdown=True)
     res = run_pipeline(robot, task, d, phi, theta, z, history=True)
     e, h, mode = res.energy, res.history, robot.regeneration
     t, s, sd, sdd, _ = task.law.sample(task.n_samples)
