@@ -102,6 +102,9 @@ def richardson_error(difference: np.ndarray, scale: np.ndarray) -> np.ndarray:
     ``scale`` : (n,) [J] the placements' energy scale, max(|energy|, |E_c|) with the step.
     Returns (n,), the largest over the k energies; NaN where any is not finite.
     """
+    # reduced along its rows: a transposed (n, k) array reduces along axis 0 in runs of k, 10x
+    # the time (0.6 against 0.06 ms for 10,000 x 7, 2026-12-17), so a copy in C order first
+    difference = np.ascontiguousarray(difference)
     with np.errstate(divide="ignore", invalid="ignore"):
         err = np.max(np.abs(difference), axis=0) / scale
     ok = np.all(np.isfinite(difference), axis=0) & np.isfinite(scale)
