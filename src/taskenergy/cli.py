@@ -168,7 +168,7 @@ LawOpt = Annotated[Optional[str], typer.Option("--law", parser=OneOf(*LAWS),
                                                help="motion law: trapezoidal, poly3 or poly5 (default: the robot paper's)")]  # fmt: skip
 SpaceOpt = Annotated[Optional[str], typer.Option("--space", parser=OneOf(*SPACES),
                                                  help="plan in operational or joint space (default: the robot paper's)")]  # fmt: skip
-RtolOpt = Annotated[Optional[float], typer.Option(parser=Real(1e-8, 0.1, "(relative)"), help="relative tolerance of the energies: each placement gets the fewest samples that meet it (default 1e-4 unless --samples is given)")]
+RtolOpt = Annotated[Optional[float], typer.Option(parser=Real(1e-8, 0.1, "(relative)"), help="relative tolerance of every reported energy (totals, per motor, breakdown terms; relative to the placement's energy): each placement gets the fewest samples that meet it (default 1e-4 unless --samples is given)")]
 ThreadsOpt = Annotated[Optional[int], typer.Option(parser=Whole(1, 4 * (os.cpu_count() or 1)), help="threads for the placements (default: NUMBA_NUM_THREADS, the cores); results are identical for any count")]
 SeedOpt = Annotated[int, typer.Option(parser=Whole(0, 2**32 - 1), help="random seed (same seed, same answer)")]
 ANGLE = Real(-2 * math.pi, 2 * math.pi, "rad")
