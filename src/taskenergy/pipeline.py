@@ -329,9 +329,10 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, n, dr, res, ok, hist, po
     path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd, tau, tau_gravity, tau_friction
     scratch = np.zeros((SCRATCH_ROWS, n_t))
+    p, pd, pdd = path[0], path[1], path[2]
     for a in range(n_p):
         operational_line(A, B, s, sd, sdd, a, path)
-        ok[a] = operational_trajectory(robot, path[0], path[1], path[2], work, b, store)
+        ok[a] = operational_trajectory(robot, p, pd, pdd, work, b, store)
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
@@ -372,9 +373,10 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd (the path), tau, tau_gravity, tau_friction
     scratch = np.zeros((SCRATCH_ROWS, n_t))
     p = np.zeros((3, n_t))
+    q, qd, qdd = b[0], b[1], b[2]
     for a in range(n_p):
         good = joint_line(qA, qB, s, sd, sdd, a, b)
-        ok[a] = good and joint_trajectory(robot, b[0], b[1], b[2], work, b, p, store)
+        ok[a] = good and joint_trajectory(robot, q, qd, qdd, work, b, p, store)
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
