@@ -312,12 +312,13 @@ def operational_line(
 
     Writes path (3, 3, n_t): position, velocity, acceleration [m, m/s, m/s^2]; x, y, z rows.
     """
-    for c in range(3):
-        dc = B[a, c] - A[a, c]
-        for k in range(s.shape[0]):
-            path[0, c, k] = A[a, c] + s[k] * dc
-            path[1, c, k] = sd[k] * dc
-            path[2, c, k] = sdd[k] * dc
+    x, y, z = A[a, 0], A[a, 1], A[a, 2]
+    dx, dy, dz = B[a, 0] - x, B[a, 1] - y, B[a, 2] - z
+    for k in range(s.shape[0]):  # one loop, the nine rows in its body: one entry per placement
+        sk, sdk, sddk = s[k], sd[k], sdd[k]
+        path[0, 0, k], path[0, 1, k], path[0, 2, k] = x + sk * dx, y + sk * dy, z + sk * dz
+        path[1, 0, k], path[1, 1, k], path[1, 2, k] = sdk * dx, sdk * dy, sdk * dz
+        path[2, 0, k], path[2, 1, k], path[2, 2, k] = sddk * dx, sddk * dy, sddk * dz
 
 
 @entry
