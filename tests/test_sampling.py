@@ -118,7 +118,8 @@ def test_twice_the_step_is_every_other_node(name, space, A, B):
     the estimate compares with E_h, is the trapezoidal integral on every other node: the energies
     of a run with half the samples, within 1e-6 of the energy scale (the end samples' one-sided
     limits extrapolate from nearer neighbours), against 1e-4 between the two steps."""
-    robot, mode = get_robot(name), get_robot(name).regeneration
+    robot = get_robot(name)
+    mode = robot.regeneration
     law = MotionLaw(kind="poly3", T=0.8)
     m = law.embedded_samples(101)
     A, B = np.array(A), np.array(B)
