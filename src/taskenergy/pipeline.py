@@ -339,7 +339,7 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, n, dr, res, ok, hist, po
             continue
         _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n)
         if store:
-            _copy_rows(path[0], pos[a])
+            _copy_rows(p, pos[a])
             _store_history(b, dr, hist, a)
 
 
