@@ -157,6 +157,28 @@ def test_units_are_visible_in_help_and_tables():
     assert "energy [J]" in table and "peak |tau| q3 [N]" in table and "peak |tau| theta1 [N m]" in table
 
 
+@pytest.mark.parametrize("command", ["optimize", "pareto"])
+def test_a_case_whose_range_runs_downwards_bounds_the_search(tmp_path, command):
+    """Par4 Case 3 gives z from -0.73 down to -1.23 m: the search runs inside that interval (it
+    was refused as bounds whose low end is above the high end)."""
+    args = [command, "par4", "--case", "3", "--samples", "20", "--fix", "theta=1.0"]
+    if command == "optimize":
+        args += ["--json", str(tmp_path / "opt.json")]
+    else:
+        args += ["--points", "2", "--t-max", "0.3", "--out", str(tmp_path)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    if command == "optimize":
+        doc = json.loads((tmp_path / "opt.json").read_text())
+        zs, bound = [doc["optimum"]["z"]], doc["bounds"]["z"]
+    else:
+        lines = (tmp_path / "par4_pareto.csv").read_text().splitlines()
+        bound = json.loads(next(x for x in lines if x.startswith("# bounds.z:")).split(":", 1)[1])
+        rows = [x.split(",") for x in lines if not x.startswith("#")]
+        zs = [float(r[rows[0].index("z")]) for r in rows[1:]]
+    assert bound == [-1.23, -0.73] and len(zs) and all(-1.23 <= z <= -0.73 for z in zs)
+
+
 def test_replayed_optimum_gives_the_same_energy(tmp_path):
     """The JSON of an optimum carries the task (with the paper case's direction of
     travel); `trajectory` run from it reproduces the optimum's energy to 1e-12."""

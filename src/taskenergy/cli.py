@@ -813,7 +813,8 @@ def _case_problem(
 ) -> tuple[Any, dict[str, tuple[float, float]], dict[str, float]]:
     """The case (default: the robot paper's first) and its ranges as bounds, overridden."""
     c = _case(robot, case)
-    b = {k: v for k, v in c.values.items() if isinstance(v, tuple)}
+    # a case's range may run downwards (the Par4 paper's z = -0.73 .. -1.23 m): a bound is its interval
+    b = {k: (min(v), max(v)) for k, v in c.values.items() if isinstance(v, tuple)}
     f = {k: float(v) for k, v in c.values.items() if not isinstance(v, tuple)}
     b |= _parse_bounds(bounds)
     for name, value in _parse_fixed(fix).items():
