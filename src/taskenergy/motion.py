@@ -92,28 +92,30 @@ class MotionLaw(ValidatedModel):
         return Samples(*(a.copy() for a in _kept(self, "_sample", n_samples)))
 
     def _sample(self, n_samples: int) -> Samples:
-        parts = []
-        for (a, b), m in zip(self.phases(), self._counts(n_samples)):
-            t = np.linspace(a, b, m)
-            s, sd, _ = self.profile(t)
-            eps = 1e-9 * (b - a)
-            _, _, sdd = self.profile(np.clip(t, a + eps, b - eps))  # one-sided inside the phase
-            parts.append((t, s, sd, sdd, _trapezoid_weights(t)))
-        return Samples(*(np.concatenate(arrays) for arrays in zip(*parts)))
+        # the phases' grids end to end, each profile evaluated once over all of them: a trapezoidal
+        # law's three phases took 540 us in six calls, a new law for every candidate of an
+        # optimisation over T (2026-12-17); a node shared by two phases adds 0 to the weights
+        phases, counts = self.phases(), self._counts(n_samples)
+        t = np.concatenate([np.linspace(a, b, m) for (a, b), m in zip(phases, counts)])
+        eps = np.repeat([1e-9 * (b - a) for a, b in phases], counts)
+        start, end = np.repeat([a for a, _ in phases], counts), np.repeat([b for _, b in phases], counts)
+        s, sd, _ = self.profile(t)
+        _, _, sdd = self.profile(np.clip(t, start + eps, end - eps))  # one-sided inside each phase
+        return Samples(t, s, sd, sdd, _trapezoid_weights(t))
 
     def min_samples(self) -> int:
         """The fewest samples :meth:`sample` takes: 3 per phase (:meth:`_counts`)."""
         return 3 * len(self.phases())
 
-    def _counts(self, n_samples: int) -> np.ndarray:
+    def _counts(self, n_samples: int) -> list[int]:
         """Nodes per phase (of :meth:`phases`) of :meth:`sample`: about in proportion to the duration,
         at least 3 (two steps: a short phase then has an even number of steps without a count of
         about 2.5 / fraction samples, which :meth:`embedded_samples` would otherwise climb to)."""
-        phases = self.phases()
-        lengths = np.array([b - a for a, b in phases])
-        counts = np.maximum(3, np.round(n_samples * lengths / self.T).astype(int))
-        counts[np.argmax(counts)] += n_samples - counts.sum()
-        if counts.min() < 3:
+        # Python's round(), like numpy's, rounds half to even; in plain Python, 1-3 phases take a
+        # tenth of numpy's time (32 us, 2026-12-17)
+        counts = [max(3, round(n_samples * (b - a) / self.T)) for a, b in self.phases()]
+        counts[counts.index(max(counts))] += n_samples - sum(counts)
+        if min(counts) < 3:
             raise InputError(f"task.n_samples = {n_samples}: need at least {self.min_samples()} for this law")
         return counts
 
@@ -124,7 +126,7 @@ class MotionLaw(ValidatedModel):
 
     def _embedded_samples(self, n_samples: int) -> int:
         n = max(n_samples, self.min_samples())
-        while np.any(self._counts(n) % 2 == 0):
+        while any(m % 2 == 0 for m in self._counts(n)):
             n += 1
         return n
 
@@ -169,9 +171,10 @@ def _kept(law: MotionLaw, method: str, n_samples: int) -> Any:
 
 def _trapezoid_weights(t: np.ndarray) -> np.ndarray:
     """Weights [s] of the trapezoidal rule on the nodes t (m,) [s]."""
+    half = np.diff(t) / 2
     w = np.zeros(t.size)
-    w[:-1] += np.diff(t) / 2
-    w[1:] += np.diff(t) / 2
+    w[:-1] += half
+    w[1:] += half
     return w
 
 
