@@ -137,7 +137,7 @@ def trajectory_energy_index(
     tei = np.empty(n)
     ok = np.zeros(n, dtype=np.bool_)
     square = lei == "square"
-    k = robot.kernel_params()
+    k, _ = robot.kernel_inputs
     if task.space == "operational":
         def block(rows: slice) -> None:
             _tei_operational(k, A[rows], B[rows], s, w, square, robot.n_joints, tei[rows], ok[rows])

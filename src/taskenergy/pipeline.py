@@ -476,11 +476,9 @@ def run_segment(
     ok = np.zeros(n, dtype=np.bool_)
     hist = np.zeros((n, t.size, len(HISTORY), n_j) if history else (0, 0, 0, 0))
     pos = np.zeros((n, 3, t.size) if history else (0, 3, 0))
-    dv = robot.drive()
-    dr = dv.kernel_tuple()
-    k = robot.kernel_params()
+    k, dr = robot.kernel_inputs
     compiled = _joint_kernel if task.space == "joint" else _operational_kernel
-    if not compiled.signatures:  # this process has not loaded the kernel yet: it may be a first run
+    if not compiled.overloads:  # not loaded by this process yet: it may be a first run (`signatures` took 22 us)
         _prebuild_routines(k, w, w2, dr, tuple(r[:0] for r in res), hist, pos)
     joint = task.space == "joint"
 

@@ -513,6 +513,14 @@ class RobotModel(ABC):
         """The model as a NamedTuple of floats and arrays, the type that selects
         this robot's compiled :func:`operational_trajectory`."""
 
+    @functools.cached_property
+    def kernel_inputs(self) -> tuple[tuple, tuple[np.ndarray, ...]]:
+        """(:meth:`kernel_params`, :meth:`drive`'s :meth:`~taskenergy.drives.DriveArrays.kernel_tuple`),
+        made once per robot: the parameters are frozen, and making them again took ~50 us of a
+        call of the compiled pipeline, a quarter of a one-placement call (2026-12-17).  Shared by
+        every call: the kernels read these arrays and nothing writes them."""
+        return self.kernel_params(), self.drive().kernel_tuple()
+
     @abstractmethod
     def inverse_kinematics(self, p: np.ndarray) -> np.ndarray:
         """Joint positions for end-effector positions.
