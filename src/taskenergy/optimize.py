@@ -225,7 +225,7 @@ def optimize_placement(
 
     de = differential_evolution(
         ev.penalised, list(zip(lo, hi)), seed=seed, popsize=popsize, maxiter=generations,
-        callback=generation, vectorized=True, updating="deferred", polish=False, tol=1e-6, init="sobol",
+        callback=generation, vectorized=True, updating="deferred", polish=False, tol=1e-6, init="latinhypercube",
         strategy="randtobest1bin",
     )  # fmt: skip
     x0 = de.x
