@@ -108,6 +108,26 @@ def test_tei_map_tracks_the_energy_map():
     assert np.array_equal(np.isfinite(ds.TEI.values), np.isfinite(ds.energy.values))
 
 
+@pytest.mark.parametrize("grid", [dict(d=np.linspace(0.0, 0.3, 5), z=-0.9), dict(d=0.0, z=np.linspace(-0.8, -1.1, 5))],
+                         ids=["d-theta", "z-theta"])
+def test_tei_summary_locates_both_minima_on_any_map(grid):
+    """Table 2's summary of a map over (d, theta) or, like Par4 Case 3, over (z, theta): the energy
+    and TEI minima at their cells, and the energy of the task at the TEI minimum (a map without
+    d had no d_min and stopped `map --tei` with a KeyError)."""
+    from taskenergy.summary import tei_summary
+
+    task = SegmentTask(L=0.35, law=MotionLaw(kind="trapezoidal", T=0.15), n_samples=20)
+    ds = energy_map(get_robot("par4"), task, phi=0.0, theta=np.linspace(0.0, np.pi, 4), tei=True, **grid)
+    row = tei_summary(ds)
+    swept = list(ds.energy.dims)
+    for var, key in (("energy", "min"), ("TEI", "tei")):
+        cell = np.unravel_index(int(np.nanargmin(ds[var].values)), ds[var].shape)
+        assert {dim: row[f"{dim}_{key}"] for dim in swept} == {d: float(ds[d][i]) for d, i in zip(swept, cell)}
+    assert row["E_min"] == np.nanmin(ds.energy.values) and row["TEI_min"] == np.nanmin(ds.TEI.values)
+    at_tei = ds.energy.values[np.unravel_index(int(np.nanargmin(ds.TEI.values)), ds.TEI.shape)]
+    assert row["E_at_tei"] == at_tei and row["excess"] == pytest.approx(100 * (at_tei / row["E_min"] - 1))
+
+
 @pytest.mark.parametrize("robot_name", ["scara", "par4", "ur5"])
 def test_joint_space_tei_is_the_mean_lei_along_the_forward_kinematics_path(robot_name):
     """Eq. 7 in joint space: the tool path is the forward kinematics of the joint line (the

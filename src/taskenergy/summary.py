@@ -67,23 +67,24 @@ def extrema(ds: xr.Dataset, var: str = "energy", panel: str | None = None) -> li
 def tei_summary(ds: xr.Dataset) -> dict[str, Any]:
     """Energy and TEI minima of one map, in the layout of the SCARA paper's Table 2.
 
-    Returns E_min [J] and its (theta_min, d_min); TEI_min and its (theta_tei,
-    d_tei); E_at_tei, the energy of the task at the TEI minimum, with its
-    excess over E_min in %; the Pearson correlation of the energy and TEI
-    maps over the feasible cells; and E_c_at_min, the consumed energy (no
-    regeneration) of the minimum-energy task.  ``ds`` needs variables
+    Returns E_min [J] and its placement, ``<dim>_min`` for each map dimension (theta_min, d_min
+    for the SCARA paper's maps: the dimensions last first); TEI_min and its ``<dim>_tei``;
+    E_at_tei, the energy of the task at the TEI minimum, with its excess over E_min in %; the
+    Pearson correlation of the energy and TEI maps over the feasible cells; and E_c_at_min, the
+    consumed energy (no regeneration) of the minimum-energy task.  ``ds`` needs variables
     energy, E_c and TEI.
     """
     e_row = extrema(ds, "energy")[0]
     t_row = extrema(ds, "TEI")[0]
-    at = {dim: t_row[f"{dim}_min"] for dim in ds.energy.dims}
-    at_min = {dim: e_row[f"{dim}_min"] for dim in ds.energy.dims}
+    dims = ds.energy.dims[::-1]
+    at = {dim: t_row[f"{dim}_min"] for dim in dims}
+    at_min = {dim: e_row[f"{dim}_min"] for dim in dims}
     e_at = float(ds.energy.sel(at))
     both = np.isfinite(ds.energy.values) & np.isfinite(ds.TEI.values)
     corr = float(np.corrcoef(ds.energy.values[both], ds.TEI.values[both])[0, 1])
     return {
-        "E_min": e_row["E_min"], "theta_min": e_row["theta_min"], "d_min": e_row["d_min"],
-        "TEI_min": t_row["E_min"], "theta_tei": t_row["theta_min"], "d_tei": t_row["d_min"],
+        "E_min": e_row["E_min"], **{f"{dim}_min": v for dim, v in at_min.items()},
+        "TEI_min": t_row["E_min"], **{f"{dim}_tei": v for dim, v in at.items()},
         "E_at_tei": e_at, "excess": 100.0 * (e_at - e_row["E_min"]) / e_row["E_min"],
         "correlation": corr, "E_c_at_min": float(ds.E_c.sel(at_min)),
     }  # fmt: skip
