@@ -92,15 +92,17 @@ class MotionLaw(ValidatedModel):
         return Samples(*(a.copy() for a in _kept(self, "_sample", n_samples)))
 
     def _sample(self, n_samples: int) -> Samples:
-        # the phases' grids end to end, each profile evaluated once over all of them: a trapezoidal
-        # law's three phases took 540 us in six calls, a new law for every candidate of an
-        # optimisation over T (2026-12-17); a node shared by two phases adds 0 to the weights
+        # the phases' grids end to end and the profile evaluated once, over them and their nodes
+        # moved inside each phase: a trapezoidal law's three phases took 540 us in six calls, a new
+        # law for every candidate of an optimisation over T (2026-12-17); a node shared by two
+        # phases adds 0 to the weights
         phases, counts = self.phases(), self._counts(n_samples)
         t = np.concatenate([np.linspace(a, b, m) for (a, b), m in zip(phases, counts)])
         eps = np.repeat([1e-9 * (b - a) for a, b in phases], counts)
         start, end = np.repeat([a for a, _ in phases], counts), np.repeat([b for _, b in phases], counts)
-        s, sd, _ = self.profile(t)
-        _, _, sdd = self.profile(np.clip(t, start + eps, end - eps))  # one-sided inside each phase
+        inside = np.clip(t, start + eps, end - eps)  # for the one-sided acceleration of each phase
+        pos, vel, acc = self.profile(np.concatenate((t, inside)))
+        s, sd, sdd = pos[: t.size], vel[: t.size], acc[t.size :]
         return Samples(t, s, sd, sdd, _trapezoid_weights(t))
 
     def min_samples(self) -> int:
