@@ -114,17 +114,18 @@ def test_tei_summary_locates_both_minima_on_any_map(grid):
     """Table 2's summary of a map over (d, theta) or, like Par4 Case 3, over (z, theta): the energy
     and TEI minima at their cells, and the energy of the task at the TEI minimum (a map without
     d had no d_min and stopped `map --tei` with a KeyError)."""
-    from taskenergy.summary import tei_summary
+    from taskenergy.summary import first_extremum, tei_summary
 
     task = SegmentTask(L=0.35, law=MotionLaw(kind="trapezoidal", T=0.15), n_samples=20)
     ds = energy_map(get_robot("par4"), task, phi=0.0, theta=np.linspace(0.0, np.pi, 4), tei=True, **grid)
     row = tei_summary(ds)
     swept = list(ds.energy.dims)
+    cells = {var: first_extremum(ds[var].values, "min") for var in ("energy", "TEI")}  # ties: the first
     for var, key in (("energy", "min"), ("TEI", "tei")):
-        cell = np.unravel_index(int(np.nanargmin(ds[var].values)), ds[var].shape)
-        assert {dim: row[f"{dim}_{key}"] for dim in swept} == {d: float(ds[d][i]) for d, i in zip(swept, cell)}
-    assert row["E_min"] == np.nanmin(ds.energy.values) and row["TEI_min"] == np.nanmin(ds.TEI.values)
-    at_tei = ds.energy.values[np.unravel_index(int(np.nanargmin(ds.TEI.values)), ds.TEI.shape)]
+        assert {dim: row[f"{dim}_{key}"] for dim in swept} == {d: float(ds[d][i]) for d, i in zip(swept, cells[var])}
+    assert row["E_min"] == pytest.approx(np.nanmin(ds.energy.values), rel=1e-12)
+    assert row["TEI_min"] == pytest.approx(np.nanmin(ds.TEI.values), rel=1e-12)
+    at_tei = ds.energy.values[cells["TEI"]]
     assert row["E_at_tei"] == at_tei and row["excess"] == pytest.approx(100 * (at_tei / row["E_min"] - 1))
 
 
