@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS, motor_sum
+from .energy import BREAKDOWN_DOC, BREAKDOWN_TERMS
 from .errors import InputError
 from .robots.base import RobotModel, within_limits
 from .indexes import LeiForm, trajectory_energy_index
@@ -116,17 +116,15 @@ def evaluate_placements(
         angles = trig(start, stop) if trig is not None else None
         if energy:
             e = task_energy(robot, task, *where, coarse=coarse, breakdown=breakdown, trig=angles)
-            out.energy[s] = e.drawn(mode)
-            out.E_c[s] = motor_sum(e.E_c)
-            out.E_e[s] = motor_sum(e.E_e)
-            out.E_r[s] = motor_sum(e.E_r)
+            reported = e.reported(mode)  # the totals first, then what coarse compares
+            out.energy[s], out.E_c[s], out.E_e[s], out.E_r[s] = reported[:4]
             out.E_c_motor[s] = e.E_c
             out.peak_torque[s] = e.peak_torque
             out.feasible[s] &= e.feasible
             out.within_limits[s] = within_limits(robot, e.peak_torque, e.peak_current)
             out.torque_index[s] = e.torque_index(task.law.T if isinstance(task, SegmentTask) else task.duration())
             if coarse:
-                out.coarse[s] = (e.with_twice_the_step().reported(mode) - e.reported(mode)).T
+                out.coarse[s] = (e.with_twice_the_step().reported(mode) - reported).T
             for k, v in (e.breakdown_of(mode) if breakdown else {}).items():
                 out.breakdown[k][s] = v
         if tei:
