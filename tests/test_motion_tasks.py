@@ -9,7 +9,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from taskenergy.motion import MIN_FRACTION, MotionLaw, trapezoidal_profile
+from taskenergy.motion import MIN_FRACTION, MotionLaw, sample_laws, trapezoidal_profile
 from taskenergy.tasks import SegmentTask, segment_endpoints
 
 
@@ -154,6 +154,39 @@ def test_a_law_hands_out_fresh_samples():
     again = law.sample(n)
     assert np.all(np.isfinite(np.concatenate(again))) and np.isfinite(law.coarse_weights(n)).all()
     assert again.t[0] == 0.0 and again.t[-1] == pytest.approx(0.2) and again.s[-1] == pytest.approx(1.0)
+
+
+FRACTIONS = st.floats(math.log10(MIN_FRACTION), math.log10(0.5)).map(lambda x: 10.0**x)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    kind=st.sampled_from(["trapezoidal", "poly3", "poly5"]),
+    timings=st.lists(st.tuples(st.floats(-3.0, 3.0), FRACTIONS, FRACTIONS), min_size=1, max_size=6),
+    extra=st.integers(0, 300),
+)
+@example(kind="trapezoidal", timings=[(-0.8, 0.4, 0.4)], extra=0)
+def test_many_laws_sample_as_each_law_alone(kind, timings, extra):
+    """From the fewest samples a law asks for (3 a phase) up, every phase gets at least 3 nodes,
+    the counts add up to the samples asked for, and each phase's grid is numpy's own
+    linspace, the profile's values on it and, for the acceleration, just inside the phase; a
+    batch of laws (for a population of candidates) gives each law its own row, bit for bit.
+    (A 0.4 / 0.4 law at 9 samples was refused, "need at least 9".)"""
+    laws = [MotionLaw(kind=kind, T=10.0**lg, accel_fraction=a, decel_fraction=d) for lg, a, d in timings]
+    n = max(law.min_samples() for law in laws) + extra
+    batch = sample_laws(laws, n)
+    for i, law in enumerate(laws):
+        counts = law._counts(n)
+        assert min(counts) >= 3 and sum(counts) == n
+        t = np.concatenate([np.linspace(a, b, m) for (a, b), m in zip(law.phases(), counts)])
+        inside = np.concatenate([np.clip(np.linspace(a, b, m), a + 1e-9 * (b - a), b - 1e-9 * (b - a))
+                                 for (a, b), m in zip(law.phases(), counts)])  # fmt: skip
+        s, sd, _ = law.profile(t)
+        alone = law.sample(n)
+        for ours, reference in zip(alone[:4], (t, s, sd, law.profile(inside)[2])):
+            assert ours.tobytes() == reference.tobytes()
+        assert alone.w.sum() == pytest.approx(law.T, rel=1e-12)
+        assert all(row[i].tobytes() == x.tobytes() for row, x in zip(batch, alone))
 
 
 def test_a_short_phase_keeps_its_samples_few_and_its_move_at_rest():

@@ -10,7 +10,11 @@ from hypothesis import strategies as st
 from taskenergy.cycles import CycleTask, cycle_energy
 from taskenergy.errors import InputError
 from taskenergy.motion import MotionLaw
-from taskenergy.optimize import optimize_placement
+from taskenergy import parallel
+from taskenergy.cycles import task_energy
+from taskenergy.indexes import trajectory_energy_index
+from taskenergy.optimize import Evaluator, optimize_placement, task_with_timing
+from taskenergy.robots import get_robot
 from taskenergy.pipeline import run_pipeline, run_segment
 from taskenergy.sweep import energy_map
 from taskenergy.tasks import SegmentTask
@@ -60,6 +64,37 @@ def test_optimum_beats_the_grid(par4):
     res = optimize_placement(par4, FAST, {"d": (0.0, 0.65), "theta": (0.0, np.pi)}, {"phi": 0.0, "z": -0.8})
     assert res.energy <= float(ds.energy.min()) + 1e-9
     assert res.evaluations < ds.attrs["n_points"]
+
+
+@pytest.mark.parametrize(("name", "space", "objective"), [
+    ("par4", "operational", "energy"), ("par4", "joint", "energy"), ("scara", "operational", "energy"),
+    ("scara", "joint", "tei"), ("scara", "operational", "tei"),
+])  # fmt: skip
+def test_a_population_with_free_timing_is_each_candidate_alone(name, space, objective):
+    """With T and t1/T free every candidate has its own law, and the population is still one call
+    of the compiled pipeline: each candidate's energy (or TEI) is, bit for bit, that of its own
+    task evaluated alone.  Unreachable candidates are NaN in both.  480 candidates of 40 samples:
+    two blocks on two threads (:func:`taskenergy.parallel.for_blocks`), each with its laws' rows."""
+    robot = get_robot(name)
+    T, z = (0.15, -0.8) if name == "par4" else (0.8, -0.1)
+    task = SegmentTask(L=0.15, law=MotionLaw(kind="trapezoidal", T=T), n_samples=40, space=space)
+    rng = np.random.default_rng(3)
+    X = np.stack([rng.uniform(0.0, 0.9, 480), rng.uniform(0, np.pi, 480), rng.uniform(0.5, 2.0, 480) * T,
+                  rng.uniform(0.05, 0.5, 480)])  # fmt: skip
+    ev = Evaluator(robot, task, ["d", "theta", "T", "accel_fraction"], {"phi": 0.3, "z": z}, objective=objective)
+    with parallel.using_threads(2):
+        together = ev.energy(X)
+    alone = []
+    for d, theta, T_i, frac in X.T:
+        own = task_with_timing(task, T_i, frac)
+        where = (np.array([d]), 0.3, theta, z)
+        if objective == "tei":
+            alone.append(trajectory_energy_index(robot, own, *own.endpoints(*where))[0][0])
+        else:
+            alone.append(task_energy(robot, own, *where, breakdown=False).drawn(robot.regeneration)[0])
+    assert np.array_equal(together, np.array(alone), equal_nan=True)
+    finite = together[np.isfinite(together)]
+    assert 0 < finite.size < together.size and np.unique(finite).size == finite.size
 
 
 def test_bad_bounds_name_the_variable(par4):

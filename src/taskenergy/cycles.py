@@ -13,6 +13,7 @@ segment task.  Segments may climb or descend (z changes).
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -188,11 +189,12 @@ def cycle_energy(robot: RobotModel, cycle: CycleTask, d, phi, theta, z, breakdow
 
 def task_energy(
     robot: RobotModel, task: SegmentTask | CycleTask, d, phi, theta, z, coarse: bool = False,
-    breakdown: bool = True, trig: tuple[np.ndarray, ...] | None = None,
+    breakdown: bool = True, trig: tuple[np.ndarray, ...] | None = None, laws: Sequence[MotionLaw] | None = None,
 ) -> EnergyArrays:
-    """Energies of a segment task or a whole cycle placed at each (d, phi, theta, z); ``coarse``
-    (segments only) and ``breakdown`` as for :func:`~taskenergy.pipeline.run_segment`, ``trig``
-    (segments only) for :func:`~taskenergy.tasks.segment_endpoints`."""
+    """Energies of a segment task or a whole cycle placed at each (d, phi, theta, z); ``coarse``,
+    ``laws`` (segments only) and ``breakdown`` as for :func:`~taskenergy.pipeline.run_segment`,
+    ``trig`` (segments only) for :func:`~taskenergy.tasks.segment_endpoints`."""
     if isinstance(task, CycleTask):
         return cycle_energy(robot, task, d, phi, theta, z, breakdown).total
-    return run_pipeline(robot, task, d, phi, theta, z, coarse=coarse, breakdown=breakdown, trig=trig).energy
+    return run_pipeline(robot, task, d, phi, theta, z, coarse=coarse, breakdown=breakdown, trig=trig,
+                        laws=laws).energy  # fmt: skip

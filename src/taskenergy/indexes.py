@@ -12,13 +12,15 @@ u^T G u along a move through :func:`~taskenergy.robots.base.direction_inertia`
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
 
 from ._jit import entry, kernel
 from .parallel import for_blocks
-from .pipeline import joint_endpoints, joint_line, vector_padded
+from .motion import MotionLaw
+from .pipeline import joint_endpoints, joint_line, law_row, law_samples
 from .robots.base import AUX_ROWS, WORK_ROWS, RobotModel, direction_inertia, lei_square, motion_inertia
 from .tasks import SegmentTask
 
@@ -74,23 +76,26 @@ def _tei_mean(m, w, square):
 @entry
 @kernel
 def _tei_operational(robot, A, B, s, w, square, n_j, tei, ok):
-    """TEI of straight operational-space paths from A to B (n, 3): direction constant.
+    """TEI of straight operational-space paths from A to B (n, 3): direction constant; s, w the
+    law rows (:func:`~taskenergy.pipeline.law_samples`).
 
     The LEI's square along the path comes from the robot's
     :func:`direction_inertia` hook: u^T G u in the move's direction u; n_j the robot's joints.
     """
-    n_p, n_t = A.shape[0], s.shape[0]
+    n_p, n_t = A.shape[0], s.shape[1]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     aux = np.zeros((AUX_ROWS + n_j, n_t))
     P = np.zeros((3, n_t))
     m = np.zeros(n_t)
     for a in range(n_p):
+        r = law_row(a, s)
+        sr = s[r]
         dx, dy, dz = B[a, 0] - A[a, 0], B[a, 1] - A[a, 1], B[a, 2] - A[a, 2]
         norm = np.sqrt(dx * dx + dy * dy)
         for k in range(n_t):
-            P[0, k], P[1, k], P[2, k] = A[a, 0] + s[k] * dx, A[a, 1] + s[k] * dy, A[a, 2] + s[k] * dz
+            P[0, k], P[1, k], P[2, k] = A[a, 0] + sr[k] * dx, A[a, 1] + sr[k] * dy, A[a, 2] + sr[k] * dz
         ok[a] = norm > 0.0 and direction_inertia(robot, P, dx / norm, dy / norm, work, aux, m)
-        tei[a] = _tei_mean(m, w, square) if ok[a] else np.nan
+        tei[a] = _tei_mean(m, w[r], square) if ok[a] else np.nan
 
 
 @entry
@@ -102,17 +107,19 @@ def _tei_joint(robot, qA, qB, s, sd, sdd, w, square, tei, ok):
     :func:`motion_inertia` hook: G along the tool path, in the direction of
     the tool's velocity J(q) (qB - qA), exact at every sample.
     """
-    n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
+    n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[1]
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((2, n_j, n_t))  # q, qd: no qdd (joint_line)
     aux = np.zeros((AUX_ROWS + n_j, n_t))
     dq = np.zeros(n_j)
     m = np.zeros(n_t)
     for a in range(n_p):
+        r = law_row(a, s)
         for j in range(n_j):
             dq[j] = qB[a, j] - qA[a, j]
-        ok[a] = joint_line(qA, qB, s, sd, sdd, a, path) and motion_inertia(robot, path[0], path[1], dq, work, aux, m)
-        tei[a] = _tei_mean(m, w, square) if ok[a] else np.nan
+        ok[a] = (joint_line(qA, qB, s[r], sd[r], sdd[r], a, path)
+                 and motion_inertia(robot, path[0], path[1], dq, work, aux, m))  # fmt: skip
+        tei[a] = _tei_mean(m, w[r], square) if ok[a] else np.nan
 
 
 def trajectory_energy_index(
@@ -121,8 +128,10 @@ def trajectory_energy_index(
     A: np.ndarray,
     B: np.ndarray,
     lei: LeiForm = "sqrt",
+    laws: Sequence[MotionLaw] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """TEI of tasks from A to B (n, 3) [m]: SCARA paper, Eq. 7.
+    """TEI of tasks from A to B (n, 3) [m]: SCARA paper, Eq. 7; ``laws`` one law per task in
+    place of ``task.law``, as for :func:`~taskenergy.pipeline.run_segment`.
 
     The direction of motion is the path tangent at every sample, rest
     included (t0, tf).  In joint space the path is the end-effector image of
@@ -131,19 +140,21 @@ def trajectory_energy_index(
 
     Returns TEI (n,) [sqrt(kg), or kg for ``lei="square"``] and feasible (n,).
     """
-    _, s, sd, sdd, w = task.law.sample(task.n_samples)
-    s, sd, sdd, w = vector_padded(s, sd, sdd, w)
+    _, (s, sd, sdd, w, _) = law_samples(task, laws)
     n = A.shape[0]
+    own = s.shape[0] > 1  # each task its own law row
     tei = np.empty(n)
     ok = np.zeros(n, dtype=np.bool_)
     square = lei == "square"
     k, _ = robot.kernel_inputs
     if task.space == "operational":
         def block(rows: slice) -> None:
-            _tei_operational(k, A[rows], B[rows], s, w, square, robot.n_joints, tei[rows], ok[rows])
+            s_, w_ = (x[rows] if own else x for x in (s, w))
+            _tei_operational(k, A[rows], B[rows], s_, w_, square, robot.n_joints, tei[rows], ok[rows])
     else:
         def block(rows: slice) -> None:  # the end points' inverse kinematics in the block's thread
-            _tei_joint(k, *joint_endpoints(robot, A[rows], B[rows]), s, sd, sdd, w, square, tei[rows], ok[rows])
+            s_, sd_, sdd_, w_ = (x[rows] if own else x for x in (s, sd, sdd, w))
+            _tei_joint(k, *joint_endpoints(robot, A[rows], B[rows]), s_, sd_, sdd_, w_, square, tei[rows], ok[rows])
 
-    for_blocks(n, block, s.size)
+    for_blocks(n, block, s.shape[1])
     return tei, ok

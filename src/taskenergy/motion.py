@@ -7,6 +7,7 @@ path (a straight line in operational space here).
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from typing import Any, ClassVar, Literal, NamedTuple
 
 import numpy as np
@@ -92,18 +93,7 @@ class MotionLaw(ValidatedModel):
         return Samples(*(a.copy() for a in _kept(self, "_sample", n_samples)))
 
     def _sample(self, n_samples: int) -> Samples:
-        # the phases' grids end to end and the profile evaluated once, over them and their nodes
-        # moved inside each phase: a trapezoidal law's three phases took 540 us in six calls, a new
-        # law for every candidate of an optimisation over T (2026-12-17); a node shared by two
-        # phases adds 0 to the weights
-        phases, counts = self.phases(), self._counts(n_samples)
-        t = np.concatenate([np.linspace(a, b, m) for (a, b), m in zip(phases, counts)])
-        eps = np.repeat([1e-9 * (b - a) for a, b in phases], counts)
-        start, end = np.repeat([a for a, _ in phases], counts), np.repeat([b for _, b in phases], counts)
-        inside = np.clip(t, start + eps, end - eps)  # for the one-sided acceleration of each phase
-        pos, vel, acc = self.profile(np.concatenate((t, inside)))
-        s, sd, sdd = pos[: t.size], vel[: t.size], acc[t.size :]
-        return Samples(t, s, sd, sdd, _trapezoid_weights(t))
+        return Samples(*(a[0] for a in sample_laws((self,), n_samples)))
 
     def min_samples(self) -> int:
         """The fewest samples :meth:`sample` takes: 3 per phase (:meth:`_counts`)."""
@@ -117,8 +107,11 @@ class MotionLaw(ValidatedModel):
         # tenth of numpy's time (32 us, 2026-12-17)
         counts = [max(3, round(n_samples * (b - a) / self.T)) for a, b in self.phases()]
         counts[counts.index(max(counts))] += n_samples - sum(counts)
-        if min(counts) < 3:
-            raise InputError(f"task.n_samples = {n_samples}: need at least {self.min_samples()} for this law")
+        if n_samples < 3 * len(counts):
+            raise InputError(f"task.n_samples = {n_samples}: need at least {3 * len(counts)} for this law")
+        while min(counts) < 3:  # the largest phase gave up more than it had above 3: the others give the rest
+            counts[counts.index(min(counts))] += 1
+            counts[counts.index(max(counts))] -= 1
         return counts
 
     def embedded_samples(self, n_samples: int) -> int:
@@ -171,12 +164,55 @@ def _kept(law: MotionLaw, method: str, n_samples: int) -> Any:
     return getattr(law, method)(n_samples)
 
 
+def sample_laws(laws: Sequence[MotionLaw], n_samples: int) -> Samples:
+    """:meth:`MotionLaw.sample` of several laws of one kind at once: arrays of shape (n_laws, n_samples).
+
+    For a population of candidates, each with its own timing (:mod:`taskenergy.optimize`): one
+    numpy pass over all of them, where a law at a time cost ~270 us of Python (2026-12-17).  Row i
+    is ``laws[i].sample(n_samples)``, bit for bit: each phase's grid is numpy's ``linspace``
+    (j x step + start, the end point exact), and the profile sees the same numbers.
+    """
+    if len({law.kind for law in laws}) != 1:
+        raise ValueError(f"sample_laws: one kind of law at a time, got {sorted({law.kind for law in laws})}")
+    # the phases' grids end to end and the profile evaluated once, over them and their nodes moved
+    # inside each phase: a trapezoidal law's three phases took 540 us in six calls (2026-12-17); a
+    # node shared by two phases adds 0 to the weights
+    phases = [p for law in laws for p in law.phases()]
+    counts = [m for law in laws for m in law._counts(n_samples)]
+    first = np.cumsum([0] + counts[:-1])
+    # per node: its phase's start, end, step and first node, in one repeat
+    start, end, step, offset = np.repeat(
+        [(a, b, (b - a) / (m - 1), k) for (a, b), m, k in zip(phases, counts, first)], counts, axis=0).T
+    t = (np.arange(first[-1] + counts[-1], dtype=float) - offset) * step + start
+    last = first + np.array(counts) - 1
+    t[last] = end[last]
+    eps = 1e-9 * (end - start)
+    inside = np.clip(t, start + eps, end - eps)  # for the one-sided acceleration of each phase
+    shape = (len(laws), n_samples)
+    t, inside = t.reshape(shape), inside.reshape(shape)
+    per_law = {name: np.array([getattr(law, name) for law in laws])[:, None]
+               for name in ("T", "accel_fraction", "decel_fraction")}  # fmt: skip
+    pos, vel, acc = _profiles(laws[0].kind, np.stack((t, inside)), per_law)
+    return Samples(t, pos[0], vel[0], acc[1], _trapezoid_weights(t))
+
+
+def _profiles(kind: str, t: np.ndarray, law: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:meth:`MotionLaw.profile` of the law ``kind`` at times t, with the timing ``law`` (T, accel_fraction,
+    decel_fraction arrays, each broadcastable to t)."""
+    if kind == "poly3":
+        return cubic_profile(t, law["T"])
+    if kind == "poly5":
+        return quintic_profile(t, law["T"])
+    T = law["T"]
+    return trapezoidal_profile(t, T, law["accel_fraction"] * T, law["decel_fraction"] * T)
+
+
 def _trapezoid_weights(t: np.ndarray) -> np.ndarray:
-    """Weights [s] of the trapezoidal rule on the nodes t (m,) [s]."""
+    """Weights [s] of the trapezoidal rule on the nodes t (..., m) [s], along the last axis."""
     half = np.diff(t) / 2
-    w = np.zeros(t.size)
-    w[:-1] += half
-    w[1:] += half
+    w = np.zeros(t.shape)
+    w[..., :-1] += half
+    w[..., 1:] += half
     return w
 
 

@@ -73,33 +73,41 @@ class Evaluator:
     def _task_for(self, T: float, frac: float) -> SegmentTask:
         return task_with_timing(self.task, None if np.isnan(T) else T, None if np.isnan(frac) else frac)
 
+    def _law_for(self, T: float, frac: float) -> MotionLaw:
+        """The task's law with a candidate's timing (NaN: the task's own).  Not validated again
+        (~30 us a candidate, as long as its share of the compiled call): :func:`check_bounds` and
+        :func:`check_fixed` keep T and t1/T = t3/T inside the law's own ranges
+        (:data:`TIMING_VARIABLES`)."""
+        update = {} if np.isnan(T) else {"T": float(T)}
+        if not np.isnan(frac):
+            update |= {"accel_fraction": float(frac), "decel_fraction": float(frac)}
+        return self.task.law.model_copy(update=update)
+
     def energy(self, X: np.ndarray) -> np.ndarray:
         """Objective values (S,) for candidates X (n_vars, S); infeasible -> NaN.
 
-        Without free timing variables the whole population is one call of the
-        compiled pipeline; with them, one call per candidate (each has its own law).
+        The whole population is one call of the compiled pipeline; with free timing variables
+        each candidate has its own law (:func:`~taskenergy.pipeline.run_segment`'s ``laws``).
         """
         X = np.atleast_2d(X)
         c = self._columns(X)
         where = [c[k] for k in ("d", "phi", "theta", "z")]
-        if not any(k in self.names for k in TIMING_VARIABLES):
-            out = self._evaluate(self._task_for(c["T"][0], c["accel_fraction"][0]), where)
+        if any(k in self.names for k in TIMING_VARIABLES):
+            task, laws = self.task, [self._law_for(T, frac) for T, frac in zip(c["T"], c["accel_fraction"])]
         else:
-            out = np.array([
-                self._evaluate(self._task_for(c["T"][i], c["accel_fraction"][i]), [w[i : i + 1] for w in where])[0]
-                for i in range(X.shape[1])
-            ])  # fmt: skip
+            task, laws = self._task_for(c["T"][0], c["accel_fraction"][0]), None
+        out = self._evaluate(task, where, laws)
         self.evaluations += X.shape[1]
         self.points.append(X.T.copy())
         self.values.append(out.copy())
         return out
 
-    def _evaluate(self, task: SegmentTask, where: list[np.ndarray]) -> np.ndarray:
+    def _evaluate(self, task: SegmentTask, where: list[np.ndarray], laws: list[MotionLaw] | None) -> np.ndarray:
         if self.objective == "tei":
             if not isinstance(task, SegmentTask):
                 raise InputError("the TEI objective is defined for single segments, not for cycles")
-            return trajectory_energy_index(self.robot, task, *task.endpoints(*where))[0]
-        return self._measure(task_energy(self.robot, task, *where, breakdown=False))
+            return trajectory_energy_index(self.robot, task, *task.endpoints(*where), laws=laws)[0]
+        return self._measure(task_energy(self.robot, task, *where, breakdown=False, laws=laws))
 
     def _measure(self, e) -> np.ndarray:
         if self.measure == "energy":

@@ -20,6 +20,7 @@ compiles (:func:`_prebuild_routines`, :func:`taskenergy._jit.prebuild`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +31,7 @@ from numba.extending import intrinsic
 from ._jit import entry, kernel, prebuild, routine
 from .drives import SPEED_AT_REST
 from .energy import BREAKDOWN_TERMS, EnergyArrays, sample_power, split_power
-from .motion import MotionLaw
+from .motion import MotionLaw, sample_laws
 from .parallel import for_blocks
 from .robots.base import WORK_ROWS, RobotModel, joint_trajectory, operational_trajectory
 from .tasks import SegmentTask
@@ -53,19 +54,44 @@ VECTOR_SAMPLES = 8
 
 
 def vector_padded(s: np.ndarray, sd: np.ndarray, sdd: np.ndarray, *weights: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The law's samples s, sd, sdd (n,) and quadrature ``weights`` (each (n,)) padded to the next
-    multiple of :data:`VECTOR_SAMPLES` (m,): the last sample repeated, with weight 0.
+    """The law's samples s, sd, sdd (..., n) and quadrature ``weights`` (each (..., n)) padded
+    along the last axis to the next multiple of :data:`VECTOR_SAMPLES` (..., m): the last sample
+    repeated, with weight 0.
 
     A padded sample is the end point again, so the kernels compute for it what they compute for
     the last sample (the same reach, singularity and peaks) and add nothing to any integral;
     what depends on the count of samples (the one-sided limits at the end, the histories) takes
     the true n (:func:`_trajectory_energy`).
     """
-    m = -(-s.size // VECTOR_SAMPLES) * VECTOR_SAMPLES - s.size
+    m = -(-s.shape[-1] // VECTOR_SAMPLES) * VECTOR_SAMPLES - s.shape[-1]
     if m == 0:
         return (s, sd, sdd, *weights)
-    ends = tuple(np.concatenate((x, np.full(m, x[-1]))) for x in (s, sd, sdd))
-    return ends + tuple(np.concatenate((w, np.zeros(m))) for w in weights)
+    ends = tuple(np.concatenate((x, np.repeat(x[..., -1:], m, axis=-1)), axis=-1) for x in (s, sd, sdd))
+    return ends + tuple(np.concatenate((w, np.zeros(w.shape[:-1] + (m,))), axis=-1) for w in weights)
+
+
+def law_samples(task: SegmentTask, laws: Sequence[MotionLaw] | None = None,
+                coarse: bool = False) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:  # fmt: skip
+    """The times t (n,) [s] of ``task``'s law and the kernels' law rows (s, sd, sdd, w, w2), each
+    (n_laws, m), padded (:func:`vector_padded`): one row for ``task.law``, or one per law of
+    ``laws`` (each with ``task.n_samples`` samples, :func:`~taskenergy.motion.sample_laws`; t is
+    then the first law's).  w2 the weights of twice the step with ``coarse``
+    (:meth:`MotionLaw.coarse_weights`), else zeros."""
+    n = task.n_samples
+    if laws is None:
+        t, *rows = (x[None] for x in task.law.sample(n))
+        w2 = task.law.coarse_weights(n)[None] if coarse else np.zeros_like(rows[-1])
+    else:
+        t, *rows = sample_laws(laws, n)
+        w2 = np.stack([law.coarse_weights(n) for law in laws]) if coarse else np.zeros_like(rows[-1])
+    return t[0], vector_padded(*rows, w2)
+
+
+@kernel
+def law_row(a, s):
+    """The row of the law rows s (n_laws, m) (:func:`law_samples`) of placement ``a`` of a kernel's
+    batch: its own, or the one all share."""
+    return a if s.shape[0] > 1 else 0
 
 
 @routine
@@ -324,7 +350,7 @@ def operational_line(
 @entry
 @kernel
 def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
-    n_p, n_j, n_t = A.shape[0], res[0].shape[1], s.shape[0]
+    n_p, n_j, n_t = A.shape[0], res[0].shape[1], s.shape[1]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     path = np.zeros((3, 3, n_t))  # position, velocity, acceleration; x, y, z rows
@@ -332,12 +358,13 @@ def _operational_kernel(robot, A, B, s, sd, sdd, w, w2, n, dr, res, ok, hist, po
     scratch = np.zeros((SCRATCH_ROWS, n_t))
     p, pd, pdd = path[0], path[1], path[2]
     for a in range(n_p):
-        operational_line(A, B, s, sd, sdd, a, path)
+        r = law_row(a, s)
+        operational_line(A, B, s[r], sd[r], sdd[r], a, path)
         ok[a] = operational_trajectory(robot, p, pd, pdd, work, b, store)
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n)
+        _trajectory_energy(robot, b, w[r], w2[r], dr, res, scratch, a, n)
         if store:
             _copy_rows(p, pos[a])
             _store_history(b, dr, hist, a)
@@ -368,7 +395,7 @@ def joint_line(qA, qB, s, sd, sdd, a, path):
 @entry
 @kernel
 def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
-    n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[0]
+    n_p, n_j, n_t = qA.shape[0], qA.shape[1], s.shape[1]
     store = hist.shape[0] > 0
     work = np.zeros((WORK_ROWS, max(n_t, 16)))
     b = np.zeros((6, n_j, n_t))  # q, qd, qdd (the path), tau, tau_gravity, tau_friction
@@ -376,12 +403,13 @@ def _joint_kernel(robot, qA, qB, s, sd, sdd, w, w2, n, dr, res, ok, hist, pos):
     p = np.zeros((3, n_t))
     q, qd, qdd = b[0], b[1], b[2]
     for a in range(n_p):
-        good = joint_line(qA, qB, s, sd, sdd, a, b)
+        r = law_row(a, s)
+        good = joint_line(qA, qB, s[r], sd[r], sdd[r], a, b)
         ok[a] = good and joint_trajectory(robot, q, qd, qdd, work, b, p, store)
         if not ok[a]:
             _mark_infeasible(res, hist, pos, a)
             continue
-        _trajectory_energy(robot, b, w, w2, dr, res, scratch, a, n)
+        _trajectory_energy(robot, b, w[r], w2[r], dr, res, scratch, a, n)
         if store:
             _copy_rows(p, pos[a])
             _store_history(b, dr, hist, a)
@@ -392,7 +420,7 @@ def _prebuild_routines(robot, w, w2, dr, res, hist, pos) -> None:
     the kernels give them, while the kernel itself compiles (:func:`~taskenergy._jit.prebuild`;
     a first run only).  b (6, n_joints, n) and scratch (SCRATCH_ROWS, n) are the kernels' own C arrays."""
     b, scratch, a = types.float64[:, :, ::1], types.float64[:, ::1], types.intp
-    robot, w, w2, dr, res, hist, pos = (typeof(v) for v in (robot, w, w2, dr, res, hist, pos))
+    robot, w, w2, dr, res, hist, pos = (typeof(v) for v in (robot, w[0], w2[0], dr, res, hist, pos))
     prebuild(_trajectory_energy, (robot, b, w, w2, dr, res, scratch, a, types.int64))
     prebuild(_store_history, (b, dr, hist, a))
     prebuild(_mark_infeasible, (res, hist, pos, a))
@@ -436,12 +464,13 @@ def run_pipeline(
     coarse: bool = False,
     breakdown: bool = True,
     trig: tuple[np.ndarray, ...] | None = None,
+    laws: Sequence[MotionLaw] | None = None,
 ) -> PipelineResult:
     """Energy of the task placed at each (d, phi, theta, z), arrays of shape (n,); ``history``,
-    ``coarse`` and ``breakdown`` as for :func:`run_segment`, ``trig`` for
+    ``coarse``, ``breakdown`` and ``laws`` as for :func:`run_segment`, ``trig`` for
     :func:`~taskenergy.tasks.segment_endpoints`."""
     return run_segment(robot, task, *task.endpoints(d, phi, theta, z, trig), history=history, coarse=coarse,
-                       breakdown=breakdown)  # fmt: skip
+                       breakdown=breakdown, laws=laws)  # fmt: skip
 
 
 def result_rows(n: int, n_joints: int, breakdown: bool, coarse: bool) -> tuple[np.ndarray, ...]:
@@ -457,9 +486,11 @@ def result_rows(n: int, n_joints: int, breakdown: bool, coarse: bool) -> tuple[n
 
 def run_segment(
     robot: RobotModel, task: SegmentTask, A: np.ndarray, B: np.ndarray, history: bool = False,
-    coarse: bool = False, breakdown: bool = True,
+    coarse: bool = False, breakdown: bool = True, laws: Sequence[MotionLaw] | None = None,
 ) -> PipelineResult:
-    """Energy of rest-to-rest moves from A to B, each (n, 3) [m], with the law of ``task``.
+    """Energy of rest-to-rest moves from A to B, each (n, 3) [m], with the law of ``task``, or
+    with ``laws``, one per move (n,), all of one kind: a population of candidates, each with its
+    own timing, in one call of the compiled pipeline (:func:`law_samples`).
 
     ``task.L`` is not used: the length is |B - A| (zero for a dwell at rest).  With ``coarse``
     (``task.n_samples`` from :meth:`MotionLaw.embedded_samples`) the energies, and the breakdown
@@ -467,10 +498,11 @@ def run_segment(
     ``breakdown`` the energy terms are not integrated (``energy.breakdown`` is empty); the energies
     are the same bits.
     """
-    t, s, sd, sdd, w = task.law.sample(task.n_samples)
-    w2 = task.law.coarse_weights(task.n_samples) if coarse else np.zeros(t.size)
-    s, sd, sdd, w, w2 = vector_padded(s, sd, sdd, w, w2)
     n, n_j = A.shape[0], robot.n_joints
+    if laws is not None and len(laws) != n:
+        raise ValueError(f"laws: one per move, got {len(laws)} for {n} moves")
+    t, (s, sd, sdd, w, w2) = law_samples(task, laws, coarse)
+    own = s.shape[0] > 1  # each move its own law row
     res = result_rows(n, n_j, breakdown, coarse)
     E_c, E_e, E_r, E_bus, parts, peak_tau, peak_i, tau_sq, _ = res
     ok = np.zeros(n, dtype=np.bool_)
@@ -484,8 +516,8 @@ def run_segment(
 
     def block(rows: slice) -> None:  # the end points' inverse kinematics too runs in the block's thread
         start, end = joint_endpoints(robot, A[rows], B[rows]) if joint else (A[rows], B[rows])
-        compiled(k, start, end, s, sd, sdd, w, w2, t.size, dr, tuple(r[rows] for r in res), ok[rows], hist[rows],
-                 pos[rows])  # fmt: skip
+        rows_of_laws = tuple(x[rows] if own else x for x in (s, sd, sdd, w, w2))
+        compiled(k, start, end, *rows_of_laws, t.size, dr, tuple(r[rows] for r in res), ok[rows], hist[rows], pos[rows])
 
     for_blocks(n, block, t.size)
     energy = EnergyArrays(
