@@ -129,6 +129,10 @@ REFUSED = [
     (["map", "scara", "--out", "/proc/taskenergy-out"], "cannot make a folder in /proc"),
     (["map", "par4", "--d", "a:b:c"], "--d 'a:b:c'"),
     (["cycle", "par4", "--task", "{binary}"], "UTF-8"),
+    # a cycle's timing or TEI: tracebacks from inside scipy's search until 2026-12-25
+    (["optimize", "par4", "--case", "1", "--cycle", "adept", "--bounds", "T=0.1:1"], "bounds.T"),
+    (["optimize", "par4", "--case", "1", "--cycle", "adept", "--fix", "accel_fraction=0.2"], "fixed.accel_fraction"),
+    (["optimize", "par4", "--case", "1", "--cycle", "adept", "--objective", "tei"], "objective = 'tei'"),
 ]  # fmt: skip
 
 

@@ -928,7 +928,7 @@ def optimize(
     set_threads(threads)
     from time import perf_counter
 
-    from .optimize import optimize_placement, task_with_timing
+    from .optimize import check_problem, optimize_placement, task_with_timing
 
     try:
         for path, option, figure in ((json_file, "--json", False), (plot, "--plot", True)):
@@ -940,6 +940,7 @@ def optimize(
         if plot is not None and len(free) < 2:
             raise InputError(f"--plot: the map around the optimum needs two free placement variables; free: {free}")
         task = _load_cycle(cycle_task, time_scale, law, space) if cycle_task else c.task(samples, law, space)
+        check_problem(task, b, f, objective, measure, tolerance)
         t0 = perf_counter()
         with _computing(r, "optimising"), _progress(1, "generations") as advance:
             res = optimize_placement(r, task, b, f, objective=objective, measure=measure, seed=seed,  # type: ignore[arg-type]

@@ -175,6 +175,34 @@ def check_bounds(bounds: dict[str, tuple[float, float]]) -> None:
             raise InputError(f"bounds.{name} = {lo}:{hi}: need {a} <= low < high <= {b} {unit}")
 
 
+def check_problem(
+    task: SegmentTask, bounds: dict[str, tuple[float, float]], fixed: dict[str, float], objective: str,
+    measure: str, tolerance: float,
+) -> None:
+    """Raise ``InputError`` naming what :func:`optimize_placement` cannot search: an unknown
+    objective or measure, a tolerance that is not a finite number > 0, bad bounds or fixed values
+    (:func:`check_bounds`, :func:`check_fixed`), a placement variable neither free nor fixed, or,
+    for a cycle, the TEI or a timing variable (raised inside the search, scipy hid the message)."""
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective = {objective!r}: allowed {list(OBJECTIVES)}")
+    if measure not in MEASURES:
+        raise InputError(f"measure = {measure!r}: allowed {list(MEASURES)}")
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance = {tolerance}: must be a finite number > 0 (relative)")
+    check_bounds(bounds)
+    check_fixed(fixed)
+    missing = [k for k in PLACEMENT_VARIABLES if k not in bounds and k not in fixed]
+    if missing:
+        raise InputError(f"placement variables {missing} need a bound or a fixed value")
+    if not isinstance(task, SegmentTask):
+        if objective == "tei":
+            raise InputError("objective = 'tei': the TEI is defined for single segments, not for cycles")
+        timing = [f"{'bounds' if k in bounds else 'fixed'}.{k}" for k in TIMING_VARIABLES if k in bounds or k in fixed]
+        if timing:
+            raise InputError(f"{timing[0]}: T and accel_fraction are optimised for single segments; "
+                             "a cycle's segments and dwells keep their own times")  # fmt: skip
+
+
 def optimize_placement(
     robot: RobotModel,
     task: SegmentTask,
@@ -206,16 +234,9 @@ def optimize_placement(
         (default 30 generations per free variable).
     progress : called as progress(generation, maxiter) after each generation.
     """
-    if objective not in OBJECTIVES:
-        raise InputError(f"objective = {objective!r}: allowed {list(OBJECTIVES)}")
-    if measure not in MEASURES:
-        raise InputError(f"measure = {measure!r}: allowed {list(MEASURES)}")
-    if not (np.isfinite(tolerance) and tolerance > 0):
-        raise InputError(f"tolerance = {tolerance}: must be a finite number > 0 (relative)")
-    check_bounds(bounds)
-    names = list(bounds)
     fixed = dict(fixed or {})
-    check_fixed(fixed)
+    check_problem(task, bounds, fixed, objective, measure, tolerance)
+    names = list(bounds)
     generations = maxiter or 30 * len(names)
     done = iter(range(1, generations + 1))
 
@@ -223,9 +244,6 @@ def optimize_placement(
         if progress is not None:
             progress(next(done, generations), generations)
 
-    missing = [k for k in PLACEMENT_VARIABLES if k not in bounds and k not in fixed]
-    if missing:
-        raise InputError(f"placement variables {missing} need a bound or a fixed value")
     lo = np.array([bounds[k][0] for k in names])
     hi = np.array([bounds[k][1] for k in names])
     ev = Evaluator(robot, task, names, fixed, measure, objective)
