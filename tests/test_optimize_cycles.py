@@ -95,6 +95,9 @@ def test_a_population_with_free_timing_is_each_candidate_alone(name, space, obje
     assert np.array_equal(together, np.array(alone), equal_nan=True)
     finite = together[np.isfinite(together)]
     assert 0 < finite.size < together.size and np.unique(finite).size == finite.size
+    X[2, 7] = 0.0  # the candidates' laws are not validated one by one: the population is, whole
+    with pytest.raises(InputError, match=r"T: candidates outside \[0.001, 1000.0\] s"):
+        ev.energy(X)
 
 
 def test_bad_bounds_name_the_variable(par4):

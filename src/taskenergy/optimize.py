@@ -75,9 +75,9 @@ class Evaluator:
 
     def _law_for(self, T: float, frac: float) -> MotionLaw:
         """The task's law with a candidate's timing (NaN: the task's own).  Not validated again
-        (~30 us a candidate, as long as its share of the compiled call): :func:`check_bounds` and
-        :func:`check_fixed` keep T and t1/T = t3/T inside the law's own ranges
-        (:data:`TIMING_VARIABLES`)."""
+        (~30 us a candidate, as long as its share of the compiled call): :func:`check_fixed` and
+        :meth:`energy` keep T and t1/T = t3/T inside :data:`TIMING_VARIABLES`, which lie inside
+        the law's own ranges (t1/T = t3/T <= 0.5, so t1 + t3 <= T)."""
         update = {} if np.isnan(T) else {"T": float(T)}
         if not np.isnan(frac):
             update |= {"accel_fraction": float(frac), "decel_fraction": float(frac)}
@@ -93,6 +93,9 @@ class Evaluator:
         c = self._columns(X)
         where = [c[k] for k in ("d", "phi", "theta", "z")]
         if any(k in self.names for k in TIMING_VARIABLES):
+            for k, (unit, lo, hi) in TIMING_VARIABLES.items():  # what the unvalidated laws rely on
+                if k in self.names and not np.all((c[k] >= lo) & (c[k] <= hi)):
+                    raise InputError(f"{k}: candidates outside [{lo}, {hi}] {unit}")
             task, laws = self.task, [self._law_for(T, frac) for T, frac in zip(c["T"], c["accel_fraction"])]
         else:
             task, laws = self._task_for(c["T"][0], c["accel_fraction"][0]), None
