@@ -16,6 +16,7 @@ from taskenergy.sweep import energy_map
 def threads(monkeypatch):
     """set_threads, with blocks as small as MIN_BLOCK placements: the maps here are split."""
     monkeypatch.setattr(parallel, "MIN_BLOCK_SAMPLES", 1)
+    monkeypatch.setattr(parallel, "MIN_BLOCK_SECONDS", 0.0)
     yield parallel.set_threads
     parallel.set_threads(None)
 
@@ -110,3 +111,32 @@ def test_an_error_in_a_block_is_raised_after_the_blocks_begun_end(threads):
     time.sleep(0.05)
     assert len(ended) == done  # nothing still running, and nothing begun after the error
     assert done <= 1  # only a block begun beside block 0 ran: the rest were not taken
+
+
+def test_a_costly_kind_of_work_is_split_where_a_cheap_one_is_not(monkeypatch):
+    """Blocks are sized by what a sample of the same kind of work last cost: 40 rows of 10 samples
+    (400, far below MIN_BLOCK_SAMPLES) run whole the first time, and on both threads once a
+    batch of that kind is known to take 0.5 ms (1.25 us a sample, a UR5's is ~1.7 us); at a
+    few ns a sample they stay whole.  The same rows are computed either way."""
+    import threading
+    import time
+
+    monkeypatch.setattr(parallel, "_per_sample", {})
+    parallel.set_threads(2)
+    try:
+        for kind, pause, split in (("costly", 5e-4, True), ("cheap", 0.0, False)):
+            for first in (True, False):
+                seen, who = np.zeros(40, dtype=int), set()
+
+                def run(rows, pause=pause):
+                    who.add(threading.current_thread())
+                    seen[rows] += 1
+                    time.sleep(pause)
+
+                parallel.for_blocks(40, run, samples=10, kind=kind)
+                np.testing.assert_array_equal(seen, 1)
+                assert len(who) == (2 if split and not first else 1), (kind, first)
+            if not split:
+                assert parallel._per_sample["cheap"] < 1e-6
+    finally:
+        parallel.set_threads(None)

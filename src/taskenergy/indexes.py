@@ -156,5 +156,5 @@ def trajectory_energy_index(
             s_, sd_, sdd_, w_ = (x[rows] if own else x for x in (s, sd, sdd, w))
             _tei_joint(k, *joint_endpoints(robot, A[rows], B[rows]), s_, sd_, sdd_, w_, square, tei[rows], ok[rows])
 
-    for_blocks(n, block, s.shape[1])
+    for_blocks(n, block, s.shape[1], kind=("tei", type(robot), robot.n_joints, task.space))
     return tei, ok

@@ -11,9 +11,11 @@ any thread count.  Memory grows by one block's scratch per thread.
 
 from __future__ import annotations
 
+import math
 import os
 import threading
-from collections.abc import Callable, Iterator
+import time
+from collections.abc import Callable, Hashable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
@@ -27,6 +29,13 @@ MIN_BLOCK = 8
 #: 812 x 157 samples 2.79 against 2.78 / 1.88 / 1.89 ms, 575 x 191 2.43 against 2.42 / 1.74 /
 #: 1.72, 111 x 381 1.04 against 1.02 / 0.82 / 0.88, 50 x 200 0.34 against 0.33 / 0.33 / 0.40.
 MIN_BLOCK_SAMPLES = 2**13
+#: Least compute [s] worth a block of its own, once the cost of a kind of work is known
+#: (:func:`for_blocks`): about the ~0.1 ms of Python a block pays.  A robot's sample can cost
+#: 200x another's (a SCARA operational map ~9 ns, a UR5 operational population ~1.7 us,
+#: 2026-12-25), so a count of samples alone kept a UR5 optimisation's populations of 30
+#: candidates on one thread.
+#: At the SCARA's 9 ns this is ~11,000 samples, where the batches above split as they did.
+MIN_BLOCK_SECONDS = 1e-4
 #: Blocks per thread of a batch: see :func:`for_blocks`.  Each block pays ~0.1 ms of Python under
 #: the GIL (slices, typing the call, the end points' IK); with 8, a 10,000-placement SCARA TEI map
 #: on 2 threads took 6.3-7.6 ms, with 4 4.9-5.9 ms, its energy maps 3-12 % less, a Par4 map 3 % more
@@ -43,6 +52,9 @@ def default_threads() -> int:
 
 _state = {"threads": 0}
 _pools: dict[int, ThreadPoolExecutor] = {}
+#: Compute [s] per trajectory sample of each kind of work (:func:`for_blocks`' ``kind``), as the
+#: last block of that kind took.
+_per_sample: dict[Hashable, float] = {}
 
 
 def threads() -> int:
@@ -71,7 +83,7 @@ def using_threads(n: int | None) -> Iterator[None]:
         _state["threads"] = before
 
 
-def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:
+def for_blocks(n: int, run: Callable[[slice], None], samples: int, kind: Hashable | None = None) -> None:
     """Call ``run(rows)`` for contiguous row blocks covering range(n), in parallel; each row is
     one trajectory of ``samples`` time samples.
 
@@ -79,15 +91,23 @@ def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:
     thread and k - 1 pool threads take in turn as they finish: the cost of a placement varies
     (an unreachable one costs almost nothing), and with one block per thread the thread with the
     reachable half of a map worked while the other waited.  The caller works too (:class:`_Blocks`).
-    A block holds at least MIN_BLOCK rows and MIN_BLOCK_SAMPLES samples; a smaller batch runs in
-    the caller's thread.  An error in any block is raised here once every block begun has ended.
+    A block holds at least MIN_BLOCK rows and as many trajectory samples as take
+    MIN_BLOCK_SECONDS at the cost per sample of the last block of the same ``kind`` of work
+    (MIN_BLOCK_SAMPLES while none has run, or without a ``kind``); a smaller batch runs in the
+    caller's thread.  The blocks change no result, only who computes it.  An error in any block
+    is raised here once every block begun has ended.
     """
-    rows = max(MIN_BLOCK, -(-MIN_BLOCK_SAMPLES // max(samples, 1)))
+    cost = _per_sample.get(kind) if kind is not None else None
+    least = MIN_BLOCK_SECONDS / cost if cost else MIN_BLOCK_SAMPLES
+    rows = max(MIN_BLOCK, math.ceil(least / max(samples, 1)))
+    if kind is not None:
+        run = _timed(run, samples, kind)
     k = min(threads(), max(1, n // rows))
     if k == 1:
         run(slice(0, n))
         return
-    m = min(BLOCKS_PER_THREAD * k, max(1, n // rows))
+    m = min(BLOCKS_PER_THREAD * k, n // rows)
+    m = k if m < 2 * k else m  # too few for the threads to balance by taking turns: one each
     bounds = _bounds(n, m, rows)
     blocks = _Blocks([slice(a, b) for a, b in zip(bounds, bounds[1:])], run)
     pool = _pools.get(k - 1) or _pools.setdefault(k - 1, ThreadPoolExecutor(k - 1, thread_name_prefix="taskenergy"))
@@ -95,6 +115,19 @@ def for_blocks(n: int, run: Callable[[slice], None], samples: int) -> None:
         pool.submit(blocks.work)
     blocks.work()
     blocks.wait()
+
+
+def _timed(run: Callable[[slice], None], samples: int, kind: Hashable) -> Callable[[slice], None]:
+    """``run`` that keeps its cost per trajectory sample for ``kind`` (:data:`_per_sample`)."""
+
+    def timed(rows: slice) -> None:
+        start = time.perf_counter()
+        run(rows)
+        work = (rows.stop - rows.start) * samples
+        if work > 0:
+            _per_sample[kind] = (time.perf_counter() - start) / work
+
+    return timed
 
 
 def _bounds(n: int, m: int, rows: int) -> list[int]:

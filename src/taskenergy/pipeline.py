@@ -519,7 +519,7 @@ def run_segment(
         rows_of_laws = tuple(x[rows] if own else x for x in (s, sd, sdd, w, w2))
         compiled(k, start, end, *rows_of_laws, t.size, dr, tuple(r[rows] for r in res), ok[rows], hist[rows], pos[rows])
 
-    for_blocks(n, block, t.size)
+    for_blocks(n, block, t.size, kind=("energy", type(robot), n_j, task.space, history, breakdown, coarse))
     energy = EnergyArrays(
         E_c, E_e, E_r, E_bus[:, 0], E_bus[:, 1],
         {name: parts[:, m] for m, name in enumerate(BREAKDOWN_TERMS[:-1])} if breakdown else {},
