@@ -321,7 +321,7 @@ def test_cli_study_threads_change_nothing_but_the_time(tmp_path, monkeypatch):
     study_file.write_text(SMALL.replace("m_p = [0.0, 1.0, 2.0]", "m_p = [0.0, 2.0]"))
     stores, seen = [], []
     spread = pipeline.for_blocks
-    monkeypatch.setattr(pipeline, "for_blocks", lambda *a: (seen.append(parallel.threads()), spread(*a))[1])
+    monkeypatch.setattr(pipeline, "for_blocks", lambda *a, **kw: (seen.append(parallel.threads()), spread(*a, **kw))[1])
     for threads in ("1", "2"):
         stores.append(tmp_path / f"t{threads}.zarr")
         res = runner.invoke(app, ["study", str(study_file), "--out", str(stores[-1]), "--scheduler", "synchronous",
