@@ -38,6 +38,9 @@ T_MIN, T_MAX = 1e-3, 1e3
 #: acceleration is ~3e5 times that of the papers' law (accel_fraction 1/3).
 MIN_FRACTION = 1e-6
 
+#: The fields of a :class:`MotionLaw` that set its timing (the profiles' arguments besides its kind).
+TIMING_FIELDS = ("T", "accel_fraction", "decel_fraction")
+
 
 class MotionLaw(ValidatedModel):
     """A rest-to-rest time law.
@@ -147,13 +150,7 @@ class MotionLaw(ValidatedModel):
 
     def profile(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s [-], ds/dt [1/s], d2s/dt2 [1/s^2] at times ``t`` (n,)."""
-        if self.kind == "poly3":
-            return cubic_profile(t, self.T)
-        if self.kind == "poly5":
-            return quintic_profile(t, self.T)
-        return trapezoidal_profile(
-            t, self.T, self.accel_fraction * self.T, self.decel_fraction * self.T
-        )
+        return _profiles(self.kind, t, {name: getattr(self, name) for name in TIMING_FIELDS})
 
 
 @functools.lru_cache(maxsize=64)
@@ -190,15 +187,14 @@ def sample_laws(laws: Sequence[MotionLaw], n_samples: int) -> Samples:
     inside = np.clip(t, start + eps, end - eps)  # for the one-sided acceleration of each phase
     shape = (len(laws), n_samples)
     t, inside = t.reshape(shape), inside.reshape(shape)
-    per_law = {name: np.array([getattr(law, name) for law in laws])[:, None]
-               for name in ("T", "accel_fraction", "decel_fraction")}  # fmt: skip
+    per_law = {name: np.array([getattr(law, name) for law in laws])[:, None] for name in TIMING_FIELDS}
     pos, vel, acc = _profiles(laws[0].kind, np.stack((t, inside)), per_law)
     return Samples(t, pos[0], vel[0], acc[1], _trapezoid_weights(t))
 
 
-def _profiles(kind: str, t: np.ndarray, law: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:meth:`MotionLaw.profile` of the law ``kind`` at times t, with the timing ``law`` (T, accel_fraction,
-    decel_fraction arrays, each broadcastable to t)."""
+def _profiles(kind: str, t: np.ndarray, law: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The profile of the law ``kind`` at times t [s], with the timing ``law`` (:data:`TIMING_FIELDS`:
+    floats, or arrays broadcastable to t): s [-], ds/dt [1/s], d2s/dt2 [1/s^2]."""
     if kind == "poly3":
         return cubic_profile(t, law["T"])
     if kind == "poly5":
