@@ -106,9 +106,7 @@ class Evaluator:
         return out
 
     def _evaluate(self, task: SegmentTask, where: list[np.ndarray], laws: list[MotionLaw] | None) -> np.ndarray:
-        if self.objective == "tei":
-            if not isinstance(task, SegmentTask):
-                raise InputError("the TEI objective is defined for single segments, not for cycles")
+        if self.objective == "tei":  # a segment's: check_problem refuses the TEI of a cycle
             return trajectory_energy_index(self.robot, task, *task.endpoints(*where), laws=laws)[0]
         return self._measure(task_energy(self.robot, task, *where, breakdown=False, laws=laws))
 
