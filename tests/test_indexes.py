@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -127,6 +129,28 @@ def test_tei_summary_locates_both_minima_on_any_map(grid):
     assert row["TEI_min"] == pytest.approx(np.nanmin(ds.TEI.values), rel=1e-12)
     at_tei = ds.energy.values[cells["TEI"]]
     assert row["E_at_tei"] == at_tei and row["excess"] == pytest.approx(100 * (at_tei / row["E_min"] - 1))
+
+
+def test_tei_summary_of_a_map_out_of_reach_is_nan_and_says_so():
+    """Every placement of the map out of reach: the summary is NaN, with no warning (a KeyError
+    from selecting the NaN placement stopped `map --tei` and `reproduce scara --grid 2` until
+    2026-12-25); one feasible cell has a minimum but no correlation."""
+    from taskenergy.summary import tei_summary
+
+    task = SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=20)
+    far = energy_map(get_robot("scara"), task, d=np.linspace(2.0, 3.0, 3), phi=0.0, theta=np.linspace(0, 3, 3),
+                     z=-0.1, tei=True)  # fmt: skip
+    assert far.attrs["n_infeasible"] == 9
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        row = tei_summary(far)
+        assert all(np.isnan(v) for v in row.values()), row
+        one = far.copy(deep=True)
+        for var, value in (("energy", 2.0), ("E_c", 3.0), ("TEI", 1.5)):
+            one[var][0, 0] = value
+        row = tei_summary(one)
+    assert (row["E_min"], row["TEI_min"], row["E_at_tei"], row["E_c_at_min"]) == (2.0, 1.5, 2.0, 3.0)
+    assert row["d_min"] == row["d_tei"] == 2.0 and row["excess"] == 0.0 and np.isnan(row["correlation"])
 
 
 @pytest.mark.parametrize("robot_name", ["scara", "par4", "ur5"])

@@ -72,19 +72,27 @@ def tei_summary(ds: xr.Dataset) -> dict[str, Any]:
     E_at_tei, the energy of the task at the TEI minimum, with its excess over E_min in %; the
     Pearson correlation of the energy and TEI maps over the feasible cells; and E_c_at_min, the
     consumed energy (no regeneration) of the minimum-energy task.  ``ds`` needs variables
-    energy, E_c and TEI.
+    energy, E_c and TEI.  A map without a feasible cell gives NaN throughout; the correlation is
+    NaN unless at least two cells are feasible and both maps vary over them.
     """
     e_row = extrema(ds, "energy")[0]
     t_row = extrema(ds, "TEI")[0]
     dims = ds.energy.dims[::-1]
     at = {dim: t_row[f"{dim}_min"] for dim in dims}
     at_min = {dim: e_row[f"{dim}_min"] for dim in dims}
-    e_at = float(ds.energy.sel(at))
+    e_at = _value_at(ds.energy, at)
     both = np.isfinite(ds.energy.values) & np.isfinite(ds.TEI.values)
-    corr = float(np.corrcoef(ds.energy.values[both], ds.TEI.values[both])[0, 1])
+    e, tei = ds.energy.values[both], ds.TEI.values[both]
+    varies = e.size > 1 and np.ptp(e) > 0 and np.ptp(tei) > 0
+    corr = float(np.corrcoef(e, tei)[0, 1]) if varies else np.nan
     return {
         "E_min": e_row["E_min"], **{f"{dim}_min": v for dim, v in at_min.items()},
         "TEI_min": t_row["E_min"], **{f"{dim}_tei": v for dim, v in at.items()},
         "E_at_tei": e_at, "excess": 100.0 * (e_at - e_row["E_min"]) / e_row["E_min"],
-        "correlation": corr, "E_c_at_min": float(ds.E_c.sel(at_min)),
+        "correlation": corr, "E_c_at_min": _value_at(ds.E_c, at_min),
     }  # fmt: skip
+
+
+def _value_at(da: xr.DataArray, at: dict[str, float]) -> float:
+    """``da`` at the placement ``at`` (a cell's coordinates), NaN where ``at`` is none (an all-NaN map)."""
+    return float(da.sel(at)) if all(np.isfinite(v) for v in at.values()) else np.nan
