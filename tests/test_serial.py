@@ -3,6 +3,8 @@ energy balance, inverse kinematics through Pinocchio, and bad cards."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -249,6 +251,25 @@ def test_bad_card_names_the_field(tmp_path, edit, field):
     with pytest.raises(InputError) as exc:
         taskenergy.get_robot(_card(tmp_path, edit))
     assert field in str(exc.value)
+
+
+def test_malformed_urdf_is_one_error_and_nothing_on_fd2(tmp_path, capfd):
+    """urdfdom writes its parse errors to fd 2 from C++: they must end up folded into the one
+    InputError line, not printed, and fd 2 must work normally afterwards."""
+    card = _card(tmp_path, [])
+    urdf = tmp_path / "scara.urdf"
+    urdf.write_text(urdf.read_text().replace("-->", "", 1))  # an unterminated comment
+    capfd.readouterr()
+    with pytest.raises(InputError) as exc:
+        taskenergy.get_robot(card)
+    err = capfd.readouterr().err
+    assert "Error=" not in err and "urdf_parser" not in err and err == ""
+    message = str(exc.value)
+    assert "\n" not in message
+    assert "urdf" in message and str(urdf) in message
+    assert "XML_ERROR_PARSING_COMMENT" in message and "model.cpp" not in message
+    os.write(2, b"fd 2 after the load\n")
+    assert capfd.readouterr().err == "fd 2 after the load\n"
 
 
 def test_unknown_robot_lists_the_cards():

@@ -12,8 +12,13 @@ and the field.
 
 from __future__ import annotations
 
+import os
+import re
 import sys
+import tempfile
 import tomllib
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -144,6 +149,42 @@ def se3(xyz: Any, rpy: Any) -> Any:
 TCP_FRAME = "taskenergy_tcp"
 
 
+@contextmanager
+def _fd2_captured() -> Iterator[Callable[[], str]]:
+    """Send file descriptor 2 to a temporary file for the block; yield a reader of what reached it.
+
+    urdfdom (inside Pinocchio) reports a bad URDF by writing to fd 2 from C++ (console_bridge),
+    which redirecting Python's ``sys.stderr`` cannot catch: without this its lines would reach
+    the terminal before taskenergy's one-line error.  fd 2 is restored in ``finally``, on errors too.
+    """
+    sys.stderr.flush()  # Python's own pending output goes out first, not into the file
+    try:
+        saved = os.dup(2)
+    except OSError:  # no fd 2 (closed): nothing to capture
+        yield lambda: ""
+        return
+    with tempfile.TemporaryFile() as tmp:
+
+        def written() -> str:
+            tmp.seek(0)
+            return tmp.read().decode(errors="replace")
+
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield written
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def _urdfdom_detail(text: str, limit: int = 160) -> str:
+    """urdfdom's fd 2 output in one short line: without its "Error:" labels and C++ source locations."""
+    lines = (re.sub(r"^(Error|Warning):\s*", "", line.strip()) for line in text.splitlines())
+    detail = "; ".join(line for line in lines if line and not re.match(r"at line \d+ in \S+$", line))
+    detail = " ".join(detail.split())
+    return detail if len(detail) <= limit else detail[: limit - 3] + "..."
+
+
 def build_model(card: Card, params: Any) -> Any:
     """The Pinocchio model of a card with validated parameters ``params``.
 
@@ -158,10 +199,13 @@ def build_model(card: Card, params: Any) -> Any:
 
     where = card.name
     mjcf = card.urdf.suffix.lower() == ".xml"
-    try:
-        full = pin.buildModelFromMJCF(str(card.urdf)) if mjcf else pin.buildModelFromUrdf(str(card.urdf))
-    except (RuntimeError, ValueError) as exc:
-        raise InputError(f"{where}.urdf: Pinocchio cannot read {card.urdf}: {exc}") from None
+    with _fd2_captured() as parser_output:  # a model that loads: urdfdom's warnings are dropped
+        try:
+            full = pin.buildModelFromMJCF(str(card.urdf)) if mjcf else pin.buildModelFromUrdf(str(card.urdf))
+        except (RuntimeError, ValueError) as exc:
+            detail = _urdfdom_detail(parser_output())
+            message = " ".join((f"{exc} ({detail})" if detail else str(exc)).split())  # one line
+            raise InputError(f"{where}.urdf: Pinocchio cannot read {card.urdf}: {message}") from None
     names = list(full.names)[1:]
     locked = list(params.locked_joints)
     if len(params.lock_values) != len(locked):
