@@ -170,6 +170,82 @@ def test_titles_name_variant_law_and_overrides(robot, case1):
     assert "par4 (variant default, m_p = 2.0)" in plot_map(heavy).get_suptitle()
 
 
+@pytest.fixture(scope="module")
+def scara_line(scara):
+    """A map over d alone (theta, phi, z held): d = 0.3 .. 0.6 m reachable, 0 .. 0.2 and 0.7, 0.8 m not."""
+    return energy_map(scara, SegmentTask(L=0.28, law=MotionLaw(kind="poly3", T=0.8), n_samples=10),
+                      d=np.linspace(0.0, 0.8, 9), phi=0.0, theta=1.0, z=-0.1)  # fmt: skip
+
+
+def hatched_spans(ax) -> list[tuple[float, float]]:
+    """(left, right) of the hatched patches of ``ax``."""
+    return sorted((p.get_x(), p.get_x() + p.get_width()) for p in ax.patches if p.get_hatch())
+
+
+def test_one_swept_dimension_is_a_line(scara_line):
+    """A d sweep: the energy over d with gaps where infeasible, hatched, and the 2-D map's markers and title."""
+    feasible = scara_line.feasible.values.copy()
+    feasible[4] = False  # finite energy, flagged infeasible: a gap inside the line too
+    ds = scara_line.assign(feasible=("d", feasible))
+    np.testing.assert_array_equal(ds.feasible, [False] * 3 + [True, False, True, True] + [False] * 2)
+    fig = plot_map(ds, mark_max=True)
+    (ax,) = map_axes(fig)
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label() not in ("min", "max")]
+    energy = ds.energy.where(ds.feasible)
+    np.testing.assert_array_equal(line.get_xdata(), ds.d.values)
+    np.testing.assert_array_equal(line.get_ydata(), energy.values)  # NaN where infeasible
+    for which in ("min", "max"):
+        at = int(getattr(energy, f"arg{which}")("d"))
+        m = marker(ax, which)
+        assert (m.get_xdata()[0], m.get_ydata()[0]) == pytest.approx((ds.d[at].item(), energy[at].item()))
+    cross = marker(ax, "min")
+    assert (cross.get_marker(), cross.get_color(), cross.get_clip_on()) == ("x", "red", False)
+    np.testing.assert_allclose(hatched_spans(ax), [(0.0, 0.3), (0.3, 0.5), (0.6, 0.8)])  # between feasible points
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("d [m]", "energy [J]")
+    assert not [a for a in fig.axes if a.get_label() == "<colorbar>"]
+    assert legend_texts(fig) == ["min", "max", "infeasible"]
+    title = fig.get_suptitle()
+    assert "scara (variant default): energy, φ = 0 rad, θ = 1 rad, z = -0.1 m" in title and "poly3 law" in title
+
+
+def test_line_into_given_ax_and_unfit_axes(scara_line):
+    """``ax`` takes the line; y and a panel need a second swept dimension, named when missing."""
+    fig = Figure()
+    ax = fig.add_subplot()
+    assert plot_map(scara_line, x="d", ax=ax, title="mine") is fig
+    assert ax.get_title() == "mine" and ax.get_xlabel() == "d [m]"
+    assert marker(ax, "min").get_xdata()[0] == pytest.approx(scara_line.d[int(scara_line.energy.argmin("d"))].item())
+    with pytest.raises(InputError, match="y='d' needs a second swept dimension"):
+        plot_map(scara_line, y="d")
+    with pytest.raises(InputError, match="panel='d' leaves no dimension"):
+        plot_map(scara_line, panel="d")
+    with pytest.raises(InputError, match="'theta' is not a dimension"):
+        plot_map(scara_line, x="theta")
+
+
+def test_all_infeasible_line_says_so(scara_line):
+    """Without a feasible placement the line is one hatched gap over the whole sweep, without markers."""
+    fig = plot_map(scara_line.assign(energy=scara_line.energy * np.nan), mark_max=True)
+    (ax,) = map_axes(fig)
+    assert [t.get_text() for t in ax.texts] == [NO_FEASIBLE]
+    assert [ln.get_label() for ln in ax.get_lines() if ln.get_label() in ("min", "max")] == []
+    np.testing.assert_allclose(hatched_spans(ax), [(0.0, 0.8)])
+    assert ax.get_xlim()[0] <= 0.0 and ax.get_xlim()[1] >= 0.8  # the map's own coordinates, not 0..1
+
+
+def test_line_panels(scara_line):
+    two = scara_line.drop_vars("phi").expand_dims(phi=[0.0, 0.6])
+    axes = map_axes(plot_map(two, panel="phi"))
+    assert [a.get_title() for a in axes] == ["(a) φ = 0", "(b) φ = 0.6"]
+    lowest = scara_line.d[int(scara_line.energy.argmin("d"))].item()
+    assert [marker(a, "min").get_xdata()[0] for a in axes] == pytest.approx([lowest, lowest])
+
+
+def test_map_of_one_placement_has_nothing_to_plot(scara_line):
+    with pytest.raises(InputError, match="a map of one placement has nothing to plot"):
+        plot_map(scara_line.isel(d=2))
+
+
 def test_plot_trajectory(robot, tmp_path):
     res = simulate(robot, TASK, d=0.325, phi=0.0, theta=np.pi / 3, z=-1.0)
     fig = plot_trajectory(res, robot, task=TASK)

@@ -98,16 +98,24 @@ def _task_title(attrs: Mapping[str, object], what: str) -> str:
 
 def _map_dims(
     da: xr.DataArray, panel: str | None, x: str | None, y: str | None
-) -> tuple[str | None, str, str]:
-    """Resolve the (panel, x, y) dimensions of a map variable."""
+) -> tuple[str | None, str, str | None]:
+    """Resolve the (panel, x, y) dimensions of a map variable; y is None when one dimension is left for x (a line)."""
     dims = list(da.dims)
+    if not dims:
+        raise InputError("plot_map: a map of one placement has nothing to plot; sweep at least one variable")
     for name in (panel, x, y):
         if name is not None and name not in dims:
             raise InputError(f"plot_map: {name!r} is not a dimension of {da.name!r} {dims}")
+    swept = len(dims) - (panel is not None)
+    if swept == 0:
+        raise InputError(f"plot_map: panel={panel!r} leaves no dimension of {da.name!r} {dims} to plot against")
+    if swept == 1 and y is not None:
+        raise InputError(f"plot_map: y={y!r} needs a second swept dimension; {da.name!r} {dims} is drawn as a line")
     taken = {panel, x, y}
     x = x or next(d for d in X_PREFERENCE + tuple(dims) if d in dims and d not in taken)
     taken.add(x)
-    y = y or next(d for d in Y_PREFERENCE + tuple(dims) if d in dims and d not in taken)
+    if swept > 1:
+        y = y or next(d for d in Y_PREFERENCE + tuple(dims) if d in dims and d not in taken)
     rest = [d for d in dims if d not in (x, y, panel)]
     if panel is None and len(rest) == 1:
         panel, rest = rest[0], []
@@ -130,13 +138,29 @@ def _panel_grid(fig: Figure, n: int) -> list[Axes]:
     return list(axes[:n])
 
 
-def _mark(ax: Axes, da: xr.DataArray, x: str, y: str, which: str, **style: object) -> None:
-    """Mark the arg-min / arg-max of the 2-D map ``da`` with a point labelled ``which``."""
+def _mark(ax: Axes, da: xr.DataArray, x: str, y: str | None, which: str, **style: object) -> None:
+    """Mark the arg-min / arg-max of the map ``da`` with a point labelled ``which``.
+
+    The point is at the (``x``, ``y``) coordinates of a 2-D map, at the
+    ``x`` coordinate and the value of a line (``y`` None).
+    """
     if da.isnull().all():
         return
     at = getattr(da, f"arg{which}")(...)
-    ax.plot(da[x][at[x]].item(), da[y][at[y]].item(), ls="none", label=which,
+    ax.plot(da[x][at[x]].item(), (da[y][at[y]] if y else da.isel(at)).item(), ls="none", label=which,
             zorder=MARKER_Z, clip_on=False, **style)  # fmt: skip
+
+
+def _line(ax: Axes, da: xr.DataArray, x: str) -> None:
+    """The 1-D map ``da`` as points joined over ``x``, its infeasible placements (NaN) as hatched gaps.
+
+    A hatched span runs from the last feasible placement before a run of
+    infeasible ones to the first after it: the stretch where the line breaks off.
+    """
+    c, bad = da[x].values, da.isnull().values
+    for i, j in np.flatnonzero(np.diff(np.r_[False, bad, False])).reshape(-1, 2):  # runs bad[i:j]
+        ax.axvspan(c[max(i - 1, 0)], c[min(j, len(c) - 1)], fc="none", ec="0.6", hatch=INFEASIBLE_HATCH, lw=0)
+    ax.plot(c, da.values, marker=".", lw=1.2)
 
 
 def _no_feasible(ax: Axes) -> None:
@@ -191,6 +215,11 @@ def plot_map(
     and unclipped, so extrema on the border show whole; a panel without a
     feasible placement says so (and a map without any has no colourbar).
 
+    A map with one swept dimension (besides ``panel``) is drawn as a line
+    instead: ``ds[var]`` [its units] against that dimension (``x``), with the
+    same markers and title and no colourbar; infeasible placements are gaps
+    in the line, hatched.  A map of a single placement raises InputError.
+
     Parameters
     ----------
     ds : xarray.Dataset
@@ -202,7 +231,7 @@ def plot_map(
         Dimensions for the panels and the horizontal / vertical axes.  By
         default x = d and y = theta when both vary, otherwise x = theta and
         y = the other dimension (Case 3: x = theta, y = z); a third dimension
-        (phi for Case 1, z for Case 2) becomes ``panel``.
+        (phi for Case 1, z for Case 2) becomes ``panel``.  A line has no ``y``.
     ax : matplotlib.axes.Axes, optional
         Draw a single-panel map into this axes (and its figure).
     levels : int or array
@@ -244,28 +273,33 @@ def plot_map(
         fig, axes = ax.get_figure(), [ax]
 
     filled = None
+    units = ds[var].attrs.get("units")
     for i, (a, s) in enumerate(zip(axes, slices)):
-        s = s.transpose(y, x)
-        a.patch.set_hatch(INFEASIBLE_HATCH)
-        a.patch.set_edgecolor("0.6")
-        if s.isnull().all():
-            a.set(xlim=(float(s[x].min()), float(s[x].max())), ylim=(float(s[y].min()), float(s[y].max())))
-            _no_feasible(a)
+        if y is None:
+            _line(a, s, x)
+            a.set_ylabel(_label(var, units))
         else:
-            filled = a.contourf(s[x], s[y], s, levels=levels, cmap=cmap, extend="neither")
-            iso = a.contour(s[x], s[y], s, levels=lines, colors="k", linewidths=0.5, alpha=0.7)
-            a.clabel(iso, inline=True, fontsize=7, fmt="%.3g")
-            _mark(a, s, x, y, "min", marker="x", color="red", ms=9, mew=2.2)
-            if mark_max:
-                _mark(a, s, x, y, "max", marker="o", mfc="white", mec="k", ms=6)
+            s = s.transpose(y, x)
+            a.patch.set_hatch(INFEASIBLE_HATCH)
+            a.patch.set_edgecolor("0.6")
+            if s.isnull().all():
+                a.set(xlim=(float(s[x].min()), float(s[x].max())), ylim=(float(s[y].min()), float(s[y].max())))
+            else:
+                filled = a.contourf(s[x], s[y], s, levels=levels, cmap=cmap, extend="neither")
+                iso = a.contour(s[x], s[y], s, levels=lines, colors="k", linewidths=0.5, alpha=0.7)
+                a.clabel(iso, inline=True, fontsize=7, fmt="%.3g")
+            a.set_ylabel(_coord_label(s, y))
+        if s.isnull().all():
+            _no_feasible(a)
+        _mark(a, s, x, y, "min", marker="x", color="red", ms=9, mew=2.2)
+        if mark_max:
+            _mark(a, s, x, y, "max", marker="o", mfc="white", mec="k", ms=6)
         a.set_xlabel(_coord_label(s, x))
-        a.set_ylabel(_coord_label(s, y))
         a.label_outer()
         if panel is not None:
             a.set_title(f"({string.ascii_lowercase[i % 26]}) {_coord_value(s, panel)}", fontsize=10)
 
     if filled is not None:
-        units = ds[var].attrs.get("units")
         fig.colorbar(filled, ax=axes, label=_label(var, units), shrink=0.9 if len(axes) > 1 else 1.0)
     _map_legend(fig, axes, own=ax is None, infeasible=bool(da.isnull().any()))
     if title is None:
