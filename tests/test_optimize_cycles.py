@@ -13,7 +13,7 @@ from taskenergy.motion import MotionLaw
 from taskenergy import parallel
 from taskenergy.cycles import task_energy
 from taskenergy.indexes import trajectory_energy_index
-from taskenergy.optimize import Evaluator, optimize_placement, task_with_timing
+from taskenergy.optimize import Evaluator, optimize_placement, pareto_front, task_with_timing
 from taskenergy.robots import get_robot
 from taskenergy.pipeline import run_pipeline, run_segment
 from taskenergy.sweep import energy_map
@@ -107,6 +107,22 @@ def test_bad_bounds_name_the_variable(par4):
         optimize_placement(par4, FAST, {"d": (0.5, 0.1)}, {"phi": 0, "theta": 0, "z": -0.8})
     with pytest.raises(InputError, match="need a bound or a fixed value"):
         optimize_placement(par4, FAST, {"d": (0.0, 0.5)}, {"phi": 0})
+    # a scipy traceback, or a conflict one side silently won, until 2026-12-25
+    placed = {"d": 0.2, "phi": 0.0, "theta": 0.0, "z": -0.8}
+    with pytest.raises(InputError, match="bounds: none"):
+        optimize_placement(par4, FAST, {}, placed)
+    with pytest.raises(InputError, match="d: both bounded and fixed"):
+        optimize_placement(par4, FAST, {"d": (0.0, 0.5)}, placed)
+    poly = FAST.model_copy(update={"law": MotionLaw(kind="poly5", T=0.15)})
+    with pytest.raises(InputError, match="accel_fraction: only the trapezoidal law .* not 'poly5'"):
+        optimize_placement(par4, poly, {"accel_fraction": (0.1, 0.4)}, placed)
+    front = dict(T_values=np.array([0.15, 0.3]), free_accel=True)
+    for bounds, fixed, field in (({"T": (0.1, 1)}, {}, "bounds.T"), ({}, {"T": 0.2}, "fixed.T"),
+                                 ({}, {"accel_fraction": 0.2}, "fixed.accel_fraction")):  # fmt: skip
+        with pytest.raises(InputError, match=field):
+            pareto_front(par4, FAST, bounds, placed | fixed, **front)
+    with pytest.raises(InputError, match="bounds: none"):
+        pareto_front(par4, poly, {}, placed, **front)  # poly5: no acceleration fraction to free
 
 
 def test_one_segment_cycle_is_the_segment(par4):

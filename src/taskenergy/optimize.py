@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -149,9 +149,13 @@ class OptimumResult:
     bounds: dict[str, tuple[float, float]]
 
 
-#: Objectives and measures :func:`optimize_placement` accepts.
+#: Objectives and measures :func:`optimize_placement` accepts, its default first.
 OBJECTIVES = ("energy", "tei")
 MEASURES = ("energy", "E_c", "E_e", "E_bus")
+#: The default band above the optimum [relative] whose placements count as near-optimal.
+TOLERANCE = 0.02
+#: The default bounds of a Pareto front's free acceleration fraction t1/T = t3/T.
+ACCEL_BOUNDS = (0.05, 0.5)
 
 
 def check_fixed(fixed: dict[str, float]) -> None:
@@ -177,12 +181,13 @@ def check_bounds(bounds: dict[str, tuple[float, float]]) -> None:
 
 
 def check_problem(
-    task: SegmentTask, bounds: dict[str, tuple[float, float]], fixed: dict[str, float], objective: str,
-    measure: str, tolerance: float,
+    task: SegmentTask, bounds: dict[str, tuple[float, float]], fixed: dict[str, float], objective: str = OBJECTIVES[0],
+    measure: str = MEASURES[0], tolerance: float = TOLERANCE,
 ) -> None:
     """Raise ``InputError`` naming what :func:`optimize_placement` cannot search: an unknown
     objective or measure, a tolerance that is not a finite number > 0, bad bounds or fixed values
-    (:func:`check_bounds`, :func:`check_fixed`), a placement variable neither free nor fixed, or,
+    (:func:`check_bounds`, :func:`check_fixed`), no free variable, one both free and fixed, a
+    placement variable neither free nor fixed, an acceleration fraction for a law without one, or,
     for a cycle, the TEI or a timing variable (raised inside the search, scipy hid the message)."""
     if objective not in OBJECTIVES:
         raise InputError(f"objective = {objective!r}: allowed {list(OBJECTIVES)}")
@@ -192,9 +197,16 @@ def check_problem(
         raise InputError(f"tolerance = {tolerance}: must be a finite number > 0 (relative)")
     check_bounds(bounds)
     check_fixed(fixed)
+    if not bounds:
+        raise InputError("bounds: none, so nothing to optimise (every variable is fixed); free at least one")
+    both = [k for k in bounds if k in fixed]
+    if both:
+        raise InputError(f"{both[0]}: both bounded and fixed; a variable is free or fixed, not both")
     missing = [k for k in PLACEMENT_VARIABLES if k not in bounds and k not in fixed]
     if missing:
         raise InputError(f"placement variables {missing} need a bound or a fixed value")
+    if isinstance(task, SegmentTask) and task.law.kind != "trapezoidal" and "accel_fraction" in {**bounds, **fixed}:
+        raise InputError(f"accel_fraction: only the trapezoidal law has acceleration phases, not {task.law.kind!r}")
     if not isinstance(task, SegmentTask):
         if objective == "tei":
             raise InputError("objective = 'tei': the TEI is defined for single segments, not for cycles")
@@ -213,7 +225,7 @@ def optimize_placement(
     objective: Literal["energy", "tei"] = "energy",
     measure: Measure = "energy",
     seed: int = 0,
-    tolerance: float = 0.02,
+    tolerance: float = TOLERANCE,
     popsize: int = 10,
     maxiter: int | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -288,6 +300,31 @@ def optimize_placement(
     )
 
 
+def front_bounds(
+    task: SegmentTask, bounds: dict[str, tuple[float, float]], fixed: dict[str, float], T_values: np.ndarray,
+    free_accel: bool, accel_bounds: tuple[float, float], **kwargs: Any,
+) -> dict[str, tuple[float, float]]:
+    """The bounds of each optimisation of :func:`pareto_front` (``bounds``, with ``accel_bounds``
+    for t1/T when ``free_accel`` and the law is trapezoidal), after refusing with ``InputError``
+    what the front cannot be: execution times T_values [s] empty or outside :data:`TIMING_VARIABLES`,
+    T bounded or fixed (the front sets it), t1/T both free and bounded or fixed, or a problem
+    :func:`check_problem` refuses (``kwargs`` those of :func:`optimize_placement`)."""
+    lo, hi = TIMING_VARIABLES["T"][1:]
+    if T_values.size == 0 or not np.all(np.isfinite(T_values) & (T_values >= lo) & (T_values <= hi)):
+        raise InputError(f"execution times {T_values.tolist()}: need at least one, each finite in [{lo}, {hi}] s")
+    given = {**bounds, **fixed}
+    if "T" in given:
+        raise InputError(f"{'bounds' if 'T' in bounds else 'fixed'}.T: the front sets T itself, one optimisation per "
+                         "execution time; leave T out")  # fmt: skip
+    free = free_accel and task.law.kind == "trapezoidal"
+    if free and "accel_fraction" in given:
+        raise InputError(f"{'bounds' if 'accel_fraction' in bounds else 'fixed'}.accel_fraction: free_accel "
+                         "optimises it over accel_bounds; turn free_accel off to bound or fix it")  # fmt: skip
+    b = {**bounds, "accel_fraction": accel_bounds} if free else dict(bounds)
+    check_problem(task, b, fixed, **{k: kwargs[k] for k in ("objective", "measure", "tolerance") if k in kwargs})
+    return b
+
+
 def pareto_front(
     robot: RobotModel,
     task: SegmentTask,
@@ -296,7 +333,7 @@ def pareto_front(
     T_values: np.ndarray,
     *,
     free_accel: bool = True,
-    accel_bounds: tuple[float, float] = (0.05, 0.5),
+    accel_bounds: tuple[float, float] = ACCEL_BOUNDS,
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
     **kwargs: object,
@@ -307,21 +344,18 @@ def pareto_front(
     is optimised too; the paper's t1 = t3 = T/3 is optimal only for constant
     inertia.  Returns a Dataset over ``T`` [s] with the minimum ``energy`` [J],
     the optimal placement and ``accel_fraction``, and the evaluations used.
-    ``progress(k, n)`` is called after the k-th of n execution times.
+    ``progress(k, n)`` is called after the k-th of n execution times.  A law without acceleration
+    phases (poly3, poly5) has no ``accel_fraction`` in the result.
     """
     T_values = np.asarray(T_values, dtype=float)
-    lo, hi = TIMING_VARIABLES["T"][1:]
-    if T_values.size == 0 or not np.all(np.isfinite(T_values) & (T_values >= lo) & (T_values <= hi)):
-        raise InputError(f"execution times {T_values.tolist()}: need at least one, each finite in [{lo}, {hi}] s")
+    b = front_bounds(task, bounds, fixed or {}, T_values, free_accel, accel_bounds, **kwargs)
+    trapezoidal = task.law.kind == "trapezoidal"
     rows = []
     for k, T in enumerate(T_values):
         law = task.law.model_copy(update={"T": float(T)})
-        b = dict(bounds)
-        if free_accel and law.kind == "trapezoidal":
-            b["accel_fraction"] = accel_bounds
         res = optimize_placement(robot, task.model_copy(update={"law": law}), b, fixed, seed=seed, **kwargs)
-        frac = res.optimum.get("accel_fraction", law.accel_fraction)
-        rows.append({**res.optimum, "accel_fraction": frac, "energy": res.energy, "evaluations": res.evaluations})
+        frac = {"accel_fraction": res.optimum.get("accel_fraction", law.accel_fraction)} if trapezoidal else {}
+        rows.append({**res.optimum, **frac, "energy": res.energy, "evaluations": res.evaluations})
         if progress:
             progress(k + 1, T_values.size)
     keys = [k for k in (*PLACEMENT_VARIABLES, "accel_fraction") if k in rows[0]]
