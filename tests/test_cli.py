@@ -133,6 +133,21 @@ REFUSED = [
     (["optimize", "par4", "--case", "1", "--cycle", "adept", "--bounds", "T=0.1:1"], "bounds.T"),
     (["optimize", "par4", "--case", "1", "--cycle", "adept", "--fix", "accel_fraction=0.2"], "fixed.accel_fraction"),
     (["optimize", "par4", "--case", "1", "--cycle", "adept", "--objective", "tei"], "objective = 'tei'"),
+    # found by a smoke run over every command, 2026-12-25: tracebacks, or a conflict silently resolved
+    (["optimize", "scara", "--fix", "d=0.5", "--fix", "theta=1.0"], "bounds: none"),
+    (["pareto", "scara", "--fix", "d=0.5", "--fix", "theta=1.0"], "bounds: none"),
+    (["pareto", "scara", "--bounds", "T=0.5:1"], "bounds.T"),
+    (["pareto", "scara", "--fix", "T=1"], "fixed.T"),
+    (["pareto", "scara", "--law", "trapezoidal", "--fix", "accel_fraction=0.3"], "fixed.accel_fraction"),
+    (["pareto", "scara", "--t-max", "0.8"], "--t-max 0.8: must be >"),
+    (["optimize", "scara", "--bounds", "d=0.3:0.6", "--fix", "d=0.4"], "d given to both"),
+    (["optimize", "scara", "--law", "poly3", "--bounds", "accel_fraction=0.1:0.5"], "accel_fraction: only the trapezoidal"),
+    (["optimize", "scara", "--time-scale", "2"], "--time-scale"),
+    (["trajectory", "scara", "--d", "0.5", "--theta", "0", "--law", "poly3", "--accel", "0.2"], "--accel"),
+    (["map", "scara", "--set", "k_r[1]=0.01", "--set", "k_r=0.02"], "k_r given whole"),
+    (["map", "scara", "--d", "0.3:0.3:3"], "--d '0.3:0.3:3'"),
+    (["map", "scara", "--d", "0.3:inf:3"], "--d '0.3:inf:3'"),
+    (["map", "scara", "--d", "0.5", "--theta", "1", "--out", "{tmp}/m"], "--out: a map of one placement"),
 ]  # fmt: skip
 
 
@@ -226,6 +241,25 @@ def test_overrides_are_recorded_in_every_output(tmp_path):
     assert '# overrides: {"m_p": 0.7}' in lines
     header = next(line for line in lines if not line.startswith("#"))
     assert "q3 [m]" in header and "tau3 [N]" in header and "qd3 [m/s]" in header and "q1 [rad]" in header
+
+
+def test_maps_out_of_reach_or_of_one_variable_give_nan_and_figures(tmp_path):
+    """Tracebacks until 2026-12-25: the TEI summary of a map with no feasible placement
+    (also in ``reproduce`` on a coarse grid), the figure of a map over one variable; and the
+    ``reproduce --json`` record of how its maps were made."""
+    far = runner.invoke(app, ["map", "scara", "--d", "2:3:3", "--theta", "0:3:3", "--samples", "20", "--tei"])
+    assert far.exit_code == 0, far.output
+    assert "9 of 9 placements infeasible" in far.stdout
+    line = runner.invoke(app, ["map", "scara", "--d", "0.3:0.6:3", "--theta", "1", "--samples", "20", "--out", str(tmp_path)])
+    assert line.exit_code == 0, line.output
+    (figure,) = tmp_path.glob("scara_case*.png")
+    assert figure.stat().st_size > 0
+    doc_path = tmp_path / "rep.json"
+    rep = runner.invoke(app, ["reproduce", "scara", "--grid", "2", "--samples", "20", "--json", str(doc_path)])
+    assert rep.exit_code == 0, rep.output
+    record = json.loads(doc_path.read_text())["provenance"]
+    assert record["taskenergy"] == __version__ and (record["grid"], record["samples"]) == (2, 20)
+    assert record["maps"] and all(m["n_samples"] == 20 and m["robot"] == "scara" for m in record["maps"].values())
 
 
 def test_limits_flag_an_impossible_trajectory(tmp_path):

@@ -32,7 +32,7 @@ from .energy import BREAKDOWN_DOC
 from .errors import InputError
 from .files import check_output_dir, check_output_file
 from .motion import MIN_FRACTION, T_MAX, T_MIN, MotionLaw
-from .optimize import MEASURES, OBJECTIVES, TIMING_VARIABLES
+from .optimize import ACCEL_BOUNDS, MEASURES, OBJECTIVES, TIMING_VARIABLES, TOLERANCE
 from .parallel import set_threads
 from .provenance import comment_lines, flat, provenance, task_record
 from .robots import RobotModel, get_robot, robot_names
@@ -226,7 +226,14 @@ def _pairs(items: list[str] | None, option: str, form: str) -> list[tuple[str, s
 
 
 def _overrides(sets: list[str] | None) -> dict[str, Any]:
-    return {key: _parse_value(value) for _, key, value in _pairs(sets, "--set", "NAME=VALUE")}
+    """The --set overrides; a parameter set whole and by entry (k_r=... and k_r[1]=...) is refused,
+    as one of the two would silently win."""
+    out = {key: _parse_value(value) for _, key, value in _pairs(sets, "--set", "NAME=VALUE")}
+    whole = [key for key in out if "[" not in key]
+    for key in out:
+        if "[" in key and key.partition("[")[0].strip() in whole:
+            raise InputError(f"--set: {key.partition('[')[0].strip()} given whole and as {key}; give one")
+    return out
 
 
 def _robot(name: str, variant: str | None, sets: list[str] | None) -> RobotModel:
@@ -381,6 +388,9 @@ def _case_task(case: Any, samples: int | None, law: str | None, space: str | Non
                reverse: bool | None = None) -> SegmentTask:  # fmt: skip
     """The case's task with every option the user gave replaced (None: the case's)."""
     task = case.task(samples, law, space)
+    phases = [option for option, v in (("--accel", accel), ("--decel", decel)) if v is not None]
+    if phases and task.law.kind != "trapezoidal":
+        raise InputError(f"{phases[0]}: only the trapezoidal law has acceleration phases, not {task.law.kind!r}")
     given = {k: v for k, v in (("T", time), ("accel_fraction", accel), ("decel_fraction", decel)) if v is not None}
     motion = MotionLaw(**(task.law.model_dump() | given))
     given = {k: v for k, v in (("L", length), ("reverse", reverse)) if v is not None}
@@ -554,10 +564,13 @@ def _parse_grid(name: str, text: str) -> float | np.ndarray:
         if len(parts) == 1:
             return float(parts[0])
         if len(parts) == 3 and 2 <= int(parts[2]) <= 1_000_000:
-            return np.linspace(float(parts[0]), float(parts[1]), int(parts[2]))
+            start, stop = float(parts[0]), float(parts[1])
+            if np.isfinite(start) and np.isfinite(stop) and start != stop:
+                return np.linspace(start, stop, int(parts[2]))
     except ValueError:
         pass
-    raise InputError(f"--{name} {text!r}: expected VALUE or START:STOP:N with 2 <= N <= 1000000 (SI units)")
+    raise InputError(f"--{name} {text!r}: expected VALUE or START:STOP:N, START and STOP finite and "
+                     "different, 2 <= N <= 1000000 (SI units)")  # fmt: skip
 
 
 def _case(robot: str, case: str | None) -> Any:
@@ -606,6 +619,10 @@ def map_(
             if text is not None:
                 coords[name] = _parse_grid(name, text)
         check_placement(**coords)
+        swept = [name for name, v in coords.items() if np.size(v) > 1]
+        if out is not None and not swept:
+            raise InputError("--out: a map of one placement has no figure; sweep a variable (START:STOP:N) "
+                             "or use trajectory")  # fmt: skip
         task = _case_task(c, samples, law, space, length, time)
         panels = c.panels if c.panels is not None and np.size(coords[c.panels]) > 1 else None
         n = int(np.prod([np.size(v) for v in coords.values()]))
@@ -642,9 +659,10 @@ def map_(
 
         stem = out / f"{r.name}_case{c.name}"
         _save_map(ds, stem.with_suffix(".nc"))
+        figure_panels = panels if len(swept) > 2 else None  # two swept variables are the figure's axes
         for var in ("energy", "TEI") if tei else ("energy",):
             path = stem.with_name(f"{stem.name}_{var}.png") if tei else stem.with_suffix(".png")
-            _save_figure(plot_map(ds, var=var, panel=panels), path, dict(ds.attrs))
+            _save_figure(plot_map(ds, var=var, panel=figure_panels), path, dict(ds.attrs))
         if set(ds.energy.dims) == {"d", "theta"}:
             _write_task_figures(r, task, ds, stem)
 
@@ -741,7 +759,12 @@ def reproduce(
         lines += [f"  {text}" for text in rep.verdict()]
     _say("\n".join(lines))
     if json_file:
-        _write_json(json_file, rp.to_json(reps, defaults))
+        maps = {f"{rep.paper.key} {rep.variant} case {name}": dict(ds.attrs)
+                for rep in (*reps, *defaults.values()) for name, ds in rep.maps.items()}  # fmt: skip
+        _write_json(json_file, rp.to_json(reps, defaults) | {"provenance": {
+            "taskenergy": __version__, "command": _command(), "variant": variant, "grid": grid, "samples": samples,
+            "maps": maps,  # each map's own record: robot, parameters, law, space, samples, direction
+        }})  # fmt: skip
     if out:
         _write_reproduction(out, reps, lines)
 
@@ -816,8 +839,12 @@ def _case_problem(
     # a case's range may run downwards (the Par4 paper's z = -0.73 .. -1.23 m): a bound is its interval
     b = {k: (min(v), max(v)) for k, v in c.values.items() if isinstance(v, tuple)}
     f = {k: float(v) for k, v in c.values.items() if not isinstance(v, tuple)}
-    b |= _parse_bounds(bounds)
-    for name, value in _parse_fixed(fix).items():
+    free, held = _parse_bounds(bounds), _parse_fixed(fix)
+    both = [name for name in free if name in held]
+    if both:
+        raise InputError(f"--bounds and --fix: {both[0]} given to both; a variable is free or fixed")
+    b |= free
+    for name, value in held.items():
         f[name] = value
         b.pop(name, None)
     for name in b:
@@ -831,16 +858,17 @@ CaseOpt = Annotated[Optional[str], typer.Option(help="paper case whose ranges ar
 
 
 CycleOpt = Annotated[Optional[str], typer.Option("--cycle", help="a built-in cycle (adept) or a cycle TOML file instead of the case's single move")]
-ScaleOpt = Annotated[float, typer.Option("--time-scale", parser=Real(0.0, 1e3, "", open_low=True), help="multiply every segment time and dwell of the cycle, in (0, 1000]")]
+ScaleOpt = Annotated[Optional[float], typer.Option("--time-scale", parser=Real(0.0, 1e3, "", open_low=True), help="multiply every segment time and dwell of the cycle, in (0, 1000] (default: 1)")]
 
 
-def _load_cycle(spec: str, scale: float, law: str | None = None, space: str | None = None) -> Any:
-    """A cycle from an existing file path, else by built-in name; law/space applied to every move."""
+def _load_cycle(spec: str, scale: float | None, law: str | None = None, space: str | None = None) -> Any:
+    """A cycle from an existing file path, else by built-in name; law/space applied to every move,
+    its times multiplied by ``scale`` (None: as the cycle gives them)."""
     from .cycles import CycleTask
 
     cycle = CycleTask.find(spec)
     cycle = cycle.with_motion(law, space) if (law, space) != (None, None) else cycle
-    return cycle.scaled(scale) if scale != 1.0 else cycle
+    return cycle.scaled(scale) if scale is not None else cycle
 
 
 @app.command()
@@ -851,7 +879,7 @@ def cycle(
     phi: Annotated[float, typer.Option(parser=ANGLE, help="angle of the frame origin from the x axis [rad]")] = 0.0,
     theta: Annotated[float, typer.Option(parser=ANGLE, help="orientation of the cycle's x axis from the segment d [rad]")] = 0.0,
     z: Annotated[Optional[float], typer.Option(parser=Height, help="height of the frame [m] (default: the robot paper's)")] = None,
-    time_scale: ScaleOpt = 1.0,
+    time_scale: ScaleOpt = None,
     law: Annotated[Optional[str], typer.Option("--law", parser=OneOf(*LAWS), help="motion law of every move (default: the cycle file's)")] = None,
     space: Annotated[Optional[str], typer.Option("--space", parser=OneOf(*SPACES), help="planning space of every move (default: the cycle file's)")] = None,
     variant: VariantOpt = None,
@@ -912,9 +940,9 @@ def optimize(
     objective: Annotated[str, typer.Option(parser=OneOf(*OBJECTIVES), help="energy, or tei (search on the TEI, polish on energy)")] = "energy",
     measure: Annotated[str, typer.Option(parser=OneOf(*MEASURES), help="energy (the robot's regeneration mode), E_c, E_e or E_bus")] = "energy",
     seed: SeedOpt = 0,
-    tolerance: Annotated[float, typer.Option(parser=Real(0.0, 1.0, "(relative)", open_low=True), help="near-optimal band above the optimum, relative, in (0, 1]")] = 0.02,
+    tolerance: Annotated[float, typer.Option(parser=Real(0.0, 1.0, "(relative)", open_low=True), help="near-optimal band above the optimum, relative, in (0, 1]")] = TOLERANCE,
     cycle_task: CycleOpt = None,
-    time_scale: ScaleOpt = 1.0,
+    time_scale: ScaleOpt = None,
     law: LawOpt = None,
     space: SpaceOpt = None,
     samples: SamplesOpt = None,
@@ -935,6 +963,8 @@ def optimize(
             if path is not None:
                 check_output_file(path, option, figure)
         r = _robot(robot, variant, set_)
+        if time_scale is not None and cycle_task is None:
+            raise InputError("--time-scale: scales a cycle's times; give --cycle too")
         c, b, f = _case_problem(robot, case, bounds, fix)
         free = [k for k in b if k in PLACEMENT_VARIABLES]
         if plot is not None and len(free) < 2:
@@ -1009,7 +1039,7 @@ def pareto(
 ) -> None:
     """Minimum energy against execution time (Pareto front), with the optimal acceleration fraction."""
     set_threads(threads)
-    from .optimize import pareto_front
+    from .optimize import front_bounds, pareto_front
 
     try:
         if out is not None:
@@ -1018,16 +1048,18 @@ def pareto(
         c, b, f = _case_problem(robot, case, bounds, fix)
         task = c.task(samples, law, space)
         T0 = task.law.T
-        if t_max is not None and t_max < T0:
-            raise InputError(f"--t-max {t_max:g}: must be >= the case's execution time T = {T0:g} s")
+        if t_max is not None and not t_max > T0:
+            raise InputError(f"--t-max {t_max:g}: must be > the case's execution time T = {T0:g} s")
         Ts = np.linspace(T0, t_max if t_max is not None else 4 * T0, points)
+        front_bounds(task, b, f, Ts, free_accel, ACCEL_BOUNDS)
         with _computing(r, "Pareto front"), _progress(points, "execution times") as advance:
             ds = pareto_front(r, task, b, f, Ts, free_accel=free_accel, seed=seed, progress=lambda k, n: advance(1))
     except InputError as exc:
         _fail(exc)
     df = ds.to_dataframe().reset_index()
+    units = ", ".join(dict.fromkeys(ds[c].attrs["units"] for c in df.columns if "units" in ds[c].attrs))
     table = _table(f"{robot} ({r.variant or 'default'}): minimum energy against execution time "
-                   f"({task.law.kind}, {task.space} space, L = {task.L:g} m) [s, m, rad, -, J]", *df.columns)  # fmt: skip
+                   f"({task.law.kind}, {task.space} space, L = {task.L:g} m) [{units}]", *df.columns)  # fmt: skip
     for row in df.itertuples(index=False):
         _row(table, *(f"{v:.4g}" for v in row))
     console.print(table)
