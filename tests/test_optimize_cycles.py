@@ -192,6 +192,10 @@ ONE_MOVE = '[[waypoints]]\nx = 0.0\n[[waypoints]]\nx = 0.1\n'
         (ONE_MOVE + "[[segments]]\nlaw = { T = -0.1 }\n", "T"),
         (ONE_MOVE.replace("x = 0.1", "x = 0.0") + "[[segments]]\nlaw = { T = 0.1 }\n", "distinct"),
         ("[[waypoints\n", "bad.toml"),
+        # a move's time or law was assumed (0.15 s, trapezoidal) until 2026-12-25
+        (ONE_MOVE + '[[segments]]\nlaw = { kind = "poly5" }\n', "T: required"),
+        (ONE_MOVE + '[[segments]]\nspace = "joint"\n', "law.*required"),
+        (ONE_MOVE + '[[segments]]\nlaw = { kind = "poly5", T = 0.1, accel_fraction = 0.2 }\n', "only the trapezoidal"),
     ],
 )
 def test_bad_cycle_files_name_the_field(tmp_path, text, field):

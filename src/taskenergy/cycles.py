@@ -17,10 +17,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from .energy import EnergyArrays
 from .errors import InputError, ValidatedModel
@@ -40,10 +40,26 @@ class Waypoint(ValidatedModel):
 
 
 class Segment(ValidatedModel):
-    """The motion from one waypoint to the next: law and planning space."""
+    """The motion from one waypoint to the next: law and planning space.
 
-    law: MotionLaw = MotionLaw()
+    The law's time T is required (a cycle's times are its own, none is assumed); its
+    acceleration fractions only for the trapezoidal law, the one that has phases.
+    """
+
+    law: MotionLaw
     space: Literal["operational", "joint"] = "operational"
+
+    @field_validator("law", mode="before")
+    @classmethod
+    def _timed(cls, law: Any) -> Any:
+        if isinstance(law, dict):
+            if "T" not in law:
+                raise ValueError("T: required, the move's time [s] (none is assumed)")
+            kind = law.get("kind", MotionLaw.model_fields["kind"].default)
+            phases = [k for k in ("accel_fraction", "decel_fraction") if k in law]
+            if phases and kind != "trapezoidal":
+                raise ValueError(f"{phases[0]}: only the trapezoidal law has acceleration phases, not {kind!r}")
+        return law
 
 
 class CycleTask(ValidatedModel):
@@ -119,8 +135,9 @@ class CycleTask(ValidatedModel):
     def with_motion(self, law: str | None = None, space: str | None = None) -> CycleTask:
         """The same cycle with every segment's law kind and/or planning space replaced
         (times and acceleration fractions kept); None keeps the cycle's own."""
+        kept = ("kind", "T") if law not in (None, "trapezoidal") else tuple(MotionLaw.model_fields)  # phases: its own
         segs = [
-            Segment(law=s.law.model_dump() | ({"kind": law} if law is not None else {}),
+            Segment(law={k: v for k, v in s.law.model_dump().items() if k in kept} | ({"kind": law} if law else {}),
                     space=space if space is not None else s.space)
             for s in self.segments
         ]  # fmt: skip
