@@ -4,6 +4,8 @@ worker; each design's minimum is the map's; failures reported, bad files refused
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import signal
 import time
 from importlib import resources
@@ -271,6 +273,7 @@ def test_cycle_study_equals_the_cycle_map(tmp_path):
     ("samples = 20", 'case = "poly3-joint"', "study.task.case"),
     ('cycle = "adept"\n', "", "study.design.time_scale"),
     ('cycle = "adept"', 'cycle = "nope"', "study.task.cycle"),
+    ("time_scale = [0.8, 1.0]", 'time_scale = ["0.8", "1.0"]', "study.design.time_scale = '0.8'"),
 ])  # fmt: skip
 def test_bad_cycle_study_is_one_error_naming_the_key(old, new, named):
     text = CYCLE.format(cycle="adept")
@@ -281,7 +284,8 @@ def test_bad_cycle_study_is_one_error_naming_the_key(old, new, named):
 
 
 BAD = [
-    ('robot = "scara"', 'robot = "scarab"', "scarab"),
+    ('robot = "scara"', 'robot = "scarab"', "study.robot: unknown robot 'scarab'"),
+    ('variant = "paper"', 'variant = "nopaper"', "study.variant = 'nopaper': robot 'scara' has no such variant"),
     ("block = 2", "block = 0", "study.block"),
     ("block = 2", "colour = 2", "study.colour"),
     ("samples = 10", "samples = 2", "study.task.samples"),
@@ -289,13 +293,23 @@ BAD = [
     ("d = [0.35, 0.65, 5]", "d = [0.35, 0.65]", "study.placements.d"),
     ("d = [0.35, 0.65, 5]", "d = [-0.35, 0.65, 5]", "study.placements.d"),
     ("d = [0.35, 0.65, 5]", 'd = "0.35:0.65"', "study.placements.d"),
+    ("d = [0.35, 0.65, 5]", "d = [0.5, 0.5, 5]", "study.placements.d = [0.5, 0.5, 5]: expected [start, stop, n], "
+                                                 "start and stop finite and different"),
+    ("d = [0.35, 0.65, 5]\ntheta = [0.0, 3.1416, 5]", 'd = "0.65:0.35"\ntheta = 1.0\noptimize = true',
+     "study.placements.d = 0.65:0.35: need 0.0 <= low < high"),
     ("z = -0.1\n[ref", "[ref", "study.placements: missing ['z']"),
     ("theta = 1.5708", "theta = true", "study.reference.theta"),
     ("m_p = [0.0, 1.0, 2.0]", "m_p = [0.0, -1.0]", "study.design.m_p = -1.0"),
     ("m_p = [0.0, 1.0, 2.0]", "m_x = [0.0, 1.0]", "study.design.m_x"),
     ("m_p = [0.0, 1.0, 2.0]", "m_p = []", "study.design"),
     ("m_p = [0.0, 1.0, 2.0]", 'm_p = [0.0, "heavy"]', "study.design.m_p"),
+    ("m_p = [0.0, 1.0, 2.0]", 'm_p = ["0.0", "1.0"]', "study.design.m_p = 0.0: scara.m_p = '0.0': a string"),
     ("T = [0.6, 0.8]", "T = [0.6, 0.0]", "study.design.T = 0.0"),
+    ("T = [0.6, 0.8]", 'T = ["0.6", "0.8"]', "study.design.T = '0.6': a string is not a number"),
+    ("T = [0.6, 0.8]", 'reverse = ["yes", "no"]', "study.design.reverse = 'yes': a string is not a boolean"),
+    ("samples = 10", "samples = 10\naccel = 0.5",
+     "study.task.accel: only the trapezoidal law has acceleration phases, not 'poly3'"),
+    ("T = [0.6, 0.8]", "decel = [0.2, 0.3]", "study.design.decel = 0.2: decel: only the trapezoidal law"),
     ('"k_r[1]" = [0.0125, 0.01]', '"k_r[4]" = [0.0125]', "study.design.k_r[4]"),
     ("block = 2", "block = 2\nkeep_maps = true\n[x", "not valid TOML"),
     ("samples = 10", "samples = 10\nrtol = 1e-3", "study.task.rtol"),
@@ -358,3 +372,124 @@ def test_cli_study_resumes_plots_and_refuses_bad_input(tmp_path):
     study_file.write_text(SMALL)
     res = runner.invoke(app, ["study", str(study_file), "--out", str(tmp_path)])
     assert res.exit_code == 2 and "--out" in res.output
+
+
+#: A study of a robot card given by a path relative to the study file: 2 designs, 1 a block.
+CARD_STUDY = """
+robot = "k2/scara-urdf.toml"
+block = 1
+[task]
+samples = 10
+[placements]
+d = [0.35, 0.65, 3]
+theta = [0.0, 3.1416, 3]
+phi = 0.0
+z = -0.1
+[design]
+m_p = [0.0, 1.0]
+"""
+
+
+def test_resume_refuses_an_edited_robot_card(tmp_path, monkeypatch):
+    """The card path is the study file's folder's, kept resolved; a card or URDF edited between
+    an interrupted run and its resume is refused in one line (the robot's definition is part of
+    what a store is resumed on), an unchanged one resumes."""
+    from taskenergy.robots.card import Card
+
+    shipped = Card.load("scara-urdf")
+    (tmp_path / "k2").mkdir()
+    card, urdf = tmp_path / "k2" / "scara-urdf.toml", tmp_path / "k2" / "scara.urdf"
+    card.write_text(shipped.path.read_text())
+    urdf.write_text(shipped.urdf.read_text())
+    (tmp_path / "s.toml").write_text(CARD_STUDY)
+    monkeypatch.chdir(tmp_path / "k2")  # not the study file's folder
+    out = tmp_path / "k.zarr"
+
+    def stop_after_one(k, failure):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        st.run_study(st.load_study(tmp_path / "s.toml"), out, scheduler="synchronous", progress=stop_after_one)
+    assert st.open_study(out).attrs["robot_file"] == str(card.resolve())
+    for path, old, new in ((card, "\ng = 9.81", "\ng = 20.0"), (urdf, 'mass value="1.0"', 'mass value="1.5"')):
+        text = path.read_text()
+        assert old in text
+        path.write_text(text.replace(old, new, 1))
+        with pytest.raises(InputError, match=r"different study: the robot's model .* robot_definition") as err:
+            st.run_study(st.load_study(tmp_path / "s.toml"), out, scheduler="synchronous")
+        assert "\n" not in str(err.value)
+        path.write_text(text)
+    report = st.run_study(st.load_study(tmp_path / "s.toml"), out, scheduler="synchronous")
+    assert (report.skipped, report.computed) == (1, 1)
+
+
+def test_study_file_not_text_or_a_folder_is_one_error(tmp_path):
+    (tmp_path / "bin.toml").write_bytes(b"\x7fELF\x02\x01\x01\x00\xd0\xff\xfe" * 20)
+    with pytest.raises(InputError, match=r"^study file .*bin.toml: not a UTF-8 TOML file$"):
+        st.load_study(tmp_path / "bin.toml")
+    with pytest.raises(InputError, match=r"^study file .*: is a folder, expected a study TOML file$"):
+        st.load_study(tmp_path)
+
+
+@pytest.mark.parametrize(("damage", "problem"), [
+    (lambda out: shutil.rmtree(out / "done"), "array 'done' is missing"),
+    (lambda out: (out / "E_min" / "zarr.json").write_text("garbage"), "array 'E_min' is unreadable: JSONDecodeError"),
+])  # fmt: skip
+def test_damaged_store_is_one_error(reference, tmp_path, damage, problem):
+    """A store with an array gone or its metadata unreadable: resuming it, summarising or plotting
+    it is one line naming the store (no KeyError or JSONDecodeError traceback), exit code 2."""
+    out = tmp_path / "s.zarr"
+    shutil.copytree(reference, out)
+    damage(out)
+    message = f"{out}: not a complete taskenergy study store ({problem}"
+    with pytest.raises(InputError, match=re.escape(message)):
+        st.run_study(st.parse_study(SMALL), out, scheduler="synchronous")
+    (tmp_path / "s.toml").write_text(SMALL)
+    for args in (["study", str(tmp_path / "s.toml"), "--out", str(out), "--scheduler", "synchronous"],
+                 ["study-plot", str(out), "--out", str(tmp_path / "p.png")]):  # fmt: skip
+        res = CliRunner().invoke(app, args)
+        assert res.exit_code == 2 and res.output.count("\n") == 1 and message in " ".join(res.output.split())
+
+
+def test_local_cluster_workers_ignore_ctrl_c():
+    """Ctrl-C reaches the workers too: they ignore it (the client stops the cluster), instead of
+    each logging a traceback."""
+    from dask.distributed import default_client
+
+    with st._scheduler("local", 1):
+        ignored = default_client().run(lambda: signal.getsignal(signal.SIGINT) is signal.SIG_IGN)
+    assert list(ignored.values()) == [True]
+
+
+def test_cli_interrupt_and_unreachable_scheduler_are_one_line(tmp_path, monkeypatch):
+    """Ctrl-C before the store is made says nothing was written (exit 130); a tcp:// address where
+    no scheduler answers names --scheduler (exit 2)."""
+    (tmp_path / "s.toml").write_text(SMALL)
+    args = ["study", str(tmp_path / "s.toml"), "--out", str(tmp_path / "s.zarr")]
+
+    def interrupted(study):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:
+        m.setattr(st, "warm_kernels", interrupted)
+        res = CliRunner().invoke(app, [*args, "--scheduler", "synchronous"])
+    assert res.exit_code == 130 and res.output.count("\n") == 1 and "nothing written" in res.output
+    assert not (tmp_path / "s.zarr").exists()
+    monkeypatch.setattr(st, "CONNECT_TIMEOUT", "1s")
+    res = CliRunner().invoke(app, [*args, "--scheduler", "tcp://127.0.0.1:1"])
+    assert res.exit_code == 2 and res.output.count("\n") == 1
+    assert "--scheduler tcp://127.0.0.1:1: no Dask scheduler reached" in res.output
+
+
+def test_store_opens_with_xarray_as_the_docs_say(reference):
+    """docs/studies.md's ``xarray.open_zarr(path, consolidated=False)`` opens a store without a
+    warning (the stores have no consolidated metadata)."""
+    import warnings
+
+    import xarray as xr
+
+    docs = (Path(__file__).parents[1] / "docs" / "studies.md").read_text()
+    assert "xarray.open_zarr(path, consolidated=False)" in docs
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert "E_min" in xr.open_zarr(reference, consolidated=False)

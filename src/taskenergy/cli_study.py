@@ -99,7 +99,8 @@ def study(
     except InputError as exc:
         _fail(exc)
     except KeyboardInterrupt:
-        _error(f"interrupted: the blocks written so far are kept in {out}; rerun the same command to resume")
+        _error(f"interrupted: the blocks written so far are kept in {out}; rerun the same command to resume"
+               if out.exists() else f"interrupted before {out} was made: nothing written")  # fmt: skip
         raise typer.Exit(130) from None
     _say(f"{report.computed} blocks computed, {report.skipped} already done, {len(report.failures)} failed, "
          f"of {report.blocks}")  # fmt: skip

@@ -22,13 +22,15 @@ from __future__ import annotations
 
 import asyncio
 import hashlib
+import json
+import logging
 import math
 import os
 import re
 import shutil
 import signal
 import tomllib
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -40,7 +42,7 @@ import numpy as np
 import xarray as xr
 from pydantic import Field, field_validator
 
-from . import __version__, heap, parallel
+from . import heap, parallel
 from ._jit import cache_folder
 from .cases import cases_for
 from .cycles import CycleTask, task_energy
@@ -78,6 +80,9 @@ BLOCK_DESIGNS_MAX = 4096
 
 SCHEDULERS = ("local", "synchronous")
 
+#: How long the client tries to reach a scheduler (a tcp:// address) before giving up.
+CONNECT_TIMEOUT = "30s"
+
 
 class TaskOptions(ValidatedModel):
     """The study's [task] table; every option not given is the robot paper's (or card's) case's."""
@@ -104,6 +109,12 @@ class TaskOptions(ValidatedModel):
     def given(self) -> dict[str, Any]:
         """The task options given, by their study-file name (not ``case``, ``rtol``, ``cycle``)."""
         return {k: v for k, v in self.model_dump(exclude={"case", "rtol", "cycle"}).items() if v is not None}
+
+
+class DesignOptions(TaskOptions):
+    """The task options of one design-axis entry: typed and ranged as in [task], named by the axis."""
+
+    input_name: ClassVar[str] = "study.design"
 
 
 class StudyFile(ValidatedModel):
@@ -238,6 +249,9 @@ class Study:
         base = self.base_task
         law = base.law.model_dump() | {TASK_OPTIONS[k][1]: v for k, v in options.items()
                                        if k in ("T", "accel", "decel", "law")}  # fmt: skip
+        phases = [k for k in ("accel", "decel") if k in options]
+        if phases and law["kind"] != "trapezoidal":
+            raise InputError(f"{phases[0]}: only the trapezoidal law has acceleration phases, not {law['kind']!r}")
         top = {TASK_OPTIONS[k][1]: v for k, v in options.items() if k in ("L", "space", "samples", "reverse")}
         return SegmentTask(**(base.model_dump() | top | {"law": MotionLaw(**law)}))
 
@@ -272,20 +286,33 @@ def spaces_of(task: SegmentTask | CycleTask) -> set[str]:
 def load_study(path: str | Path) -> Study:
     """Read and validate a study file; every problem is one :class:`InputError` naming the key."""
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"study file {path}: is a folder, expected a study TOML file")
     if not path.is_file():
         raise InputError(f"study file {path}: not found")
-    return parse_study(path.read_text(), path.parent)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"study file {path}: not a UTF-8 TOML file") from None
+    except OSError as exc:
+        raise InputError(f"study file {path}: {exc.strerror or exc}") from None
+    return parse_study(text, path.parent)
 
 
 def parse_study(text: str, folder: Path | None = None) -> Study:
     """Validate study-file text (see :func:`load_study`): types, ranges, and each axis value
     applied alone to the robot and the task, so that bad values fail before any computation.
-    A cycle file is looked for relative to ``folder`` (the study file's), else the working folder."""
+    A cycle file, and a robot card given by path (ending in .toml or with a folder), are looked
+    for relative to ``folder`` (the study file's), else the working folder; the card's path is
+    kept resolved."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"study file: not valid TOML: {exc}") from None
     spec = StudyFile(**raw)
+    robot = spec.robot
+    if robot.endswith(".toml") or "/" in robot or os.sep in robot:
+        robot = str(((folder or Path()) / robot).resolve())
     placements = _placements(spec.placements)
     axes = tuple(_axis(key, values) for key, values in spec.design.items())
     _check_names(axes)
@@ -297,15 +324,16 @@ def parse_study(text: str, folder: Path | None = None) -> Study:
             raise InputError(f"study.task.cycle: {exc}") from None
     if cycle is not None and spec.task.case is not None:
         raise InputError("study.task.case: a case's task is one move; not with study.task.cycle")
-    study = Study(text, spec.robot, spec.variant, spec.task, placements, spec.reference, axes,
+    study = Study(text, robot, spec.variant, spec.task, placements, spec.reference, axes,
                   spec.keep_maps, spec.block, cycle)  # fmt: skip
-    study.robot_for({})
+    _check_robot(study)
     try:
         study.task_for({})
     except InputError as exc:  # the option's own message names it without its table
         raise InputError(str(exc) if str(exc).startswith("study.") else f"study.task.{exc}") from None
     for axis in axes:
         for entry, label in zip(axis.values, axis.labels):
+            DesignOptions(**{k: v for k, v in entry.items() if k in TASK_OPTIONS})  # names study.design.KEY
             try:
                 study.robot_for(entry)
                 study.task_for(entry)
@@ -323,6 +351,19 @@ def parse_study(text: str, folder: Path | None = None) -> Study:
     if spec.keep_maps and placements.optimize:
         raise InputError("study.keep_maps = true: maps exist only for a grid of placements, not with optimize = true")
     return study
+
+
+def _check_robot(study: Study) -> None:
+    """Build the study's robot with its variant: a robot that cannot be built is named
+    ``study.robot``, a variant it does not have ``study.variant``."""
+    try:
+        robot = get_robot(study.robot)
+    except InputError as exc:
+        raise InputError(f"study.robot: {exc}") from None
+    if study.variant is not None and study.variant not in robot.file.variants:
+        raise InputError(f"study.variant = {study.variant!r}: robot {robot.name!r} has no such variant; "
+                         f"allowed: {sorted(robot.file.variants)}")  # fmt: skip
+    study.robot_for({})
 
 
 def _check_placement_table(values: dict[str, Any], where: str, need_all: bool) -> None:
@@ -363,7 +404,10 @@ def _placements(raw: dict[str, Any]) -> Placements:
                 bounds[name] = _bounds(name, value)
         if not bounds:
             raise InputError("study.placements: optimize = true needs at least one variable with 'LOW:HIGH' bounds")
-        check_bounds(bounds)
+        try:
+            check_bounds(bounds)
+        except InputError as exc:  # check_bounds names the optimiser's --bounds
+            raise InputError(str(exc).replace("bounds.", "study.placements.", 1)) from None
         check_fixed(fixed)
         return Placements(True, bounds=bounds, fixed=fixed, seed=seed)
     grid: dict[str, float | np.ndarray] = {k: float(v) for k, v in scalars.items()}
@@ -373,8 +417,9 @@ def _placements(raw: dict[str, Any]) -> Placements:
                              "a grid is [start, stop, n]")  # fmt: skip
         if isinstance(value, list):
             ok = len(value) == 3 and isinstance(value[2], int) and not isinstance(value[2], bool) and 2 <= value[2] <= 1_000_000
-            if not ok:
-                raise InputError(f"study.placements.{name} = {value!r}: expected [start, stop, n] with 2 <= n <= 1000000")
+            if not ok or value[0] == value[1]:
+                raise InputError(f"study.placements.{name} = {value!r}: expected [start, stop, n], start and stop "
+                                 "finite and different, 2 <= n <= 1000000")  # fmt: skip
             for end in value[:2]:
                 _check_placement_table({name: end}, "study.placements", need_all=False)
             grid[name] = np.linspace(float(value[0]), float(value[1]), value[2])
@@ -584,11 +629,22 @@ def result_variables(study: Study) -> dict[str, tuple[tuple[str, ...], str, str,
     return out
 
 
+def robot_definition(robot: RobotModel) -> str:
+    """SHA-256 (hex) of what defines the robot's model beyond the study file: a card's file and
+    the URDF or MJCF it names (their bytes), or a built-in robot's parameters with its variant."""
+    card = getattr(robot, "card", None)
+    parts = [card.path.read_bytes(), card.urdf.read_bytes()] if card is not None else \
+        [json.dumps(robot.params.model_dump(mode="json"), sort_keys=True).encode()]  # fmt: skip
+    return hashlib.sha256(b"\0".join(parts)).hexdigest()
+
+
 def study_attrs(study: Study) -> dict[str, Any]:
     """Store attributes: the base design's provenance (robot, file, variant, task, version),
-    the study file's text and what the axes and placements are."""
-    base = map_attrs(study.robot_for({}), study.task_for({}))
-    return base | {
+    the robot's definition (:func:`robot_definition`), the study file's text and what the axes
+    and placements are."""
+    robot = study.robot_for({})
+    return map_attrs(robot, study.task_for({})) | {
+        "robot_definition": robot_definition(robot),
         "study_file": study.text,
         "design_axes": ", ".join(f"{a.name} ({a.key})" for a in study.axes),
         "placements": "optimize" if study.placements.optimize else "grid",
@@ -643,11 +699,50 @@ def _is_study_store(path: Path) -> bool:
         return False
 
 
+#: The store attributes that define a study's results, and what each is made from: a rerun
+#: resumes a store only if all of them are the rerun's own.
+DEFINITION = {
+    "study_file": "the study file's text",
+    "cycle_definition": "the cycle",
+    "robot_definition": "the robot's model (card, URDF/MJCF, parameters)",
+    "taskenergy": "the taskenergy version",
+}
+
+
+def definition(study: Study) -> dict[str, Any]:
+    """The study's :data:`DEFINITION` attributes, as its store holds them (None: not applicable)."""
+    attrs = study_attrs(study)
+    return {key: attrs.get(key) for key in DEFINITION}
+
+
+def check_complete(path: Path, names: Iterable[str]) -> None:
+    """Raise :class:`InputError` unless the study store at ``path`` has every array of ``names``
+    with readable metadata, and a readable ``done`` mask (what a resume and the summary read)."""
+    import zarr
+
+    group = zarr.open_group(path, mode="r")
+    for name in sorted({*names, "done"}):
+        if not (path / name / "zarr.json").is_file():
+            problem = "is missing"
+        else:
+            try:
+                array = group[name]
+                if name == "done":
+                    array[...]
+            except (LookupError, ValueError, TypeError, OSError) as exc:
+                problem = f"is unreadable: {type(exc).__name__}: {exc}"
+            else:
+                continue
+        raise InputError(f"{path}: not a complete taskenergy study store (array {name!r} {problem}); "
+                         "rerun `taskenergy study` with --restart to start over")  # fmt: skip
+
+
 def check_store(path: Path, study: Study, restart: bool = False) -> bool:
     """Whether ``path`` holds a store of ``study`` to resume (True) or a new store is to be made
-    there (False; with ``restart`` an old study store is deleted).  Anything else at ``path``, or
-    a store of another study file or package version, is refused with an :class:`InputError`
-    naming ``--out``."""
+    there (False; with ``restart`` an old study store is deleted).  Anything else at ``path``, a
+    store whose :data:`DEFINITION` differs from the study's (another study file, cycle, robot
+    definition or package version) or a damaged store (:func:`check_complete`) is refused with
+    an :class:`InputError`."""
     import zarr
 
     if not path.exists():
@@ -658,11 +753,11 @@ def check_store(path: Path, study: Study, restart: bool = False) -> bool:
         shutil.rmtree(path)
         return False
     attrs = zarr.open_group(path, mode="r").attrs
-    same = attrs["study_file"] == study.text and attrs.get("cycle_definition") == study_attrs(study).get(
-        "cycle_definition")  # a cycle file edited since
-    if not same or attrs.get("taskenergy") != __version__:
-        raise InputError(f"--out {path}: holds a different study (or one made by taskenergy "
-                         f"{attrs.get('taskenergy')}); use --restart to start over, or another --out")  # fmt: skip
+    changed = [key for key, value in definition(study).items() if attrs.get(key) != value]
+    if changed:
+        raise InputError(f"--out {path}: holds a different study: {DEFINITION[changed[0]]} differs (store "
+                         f"attribute {changed[0]}); use --restart to start over, or another --out")  # fmt: skip
+    check_complete(path, template(study).variables)
     return True
 
 
@@ -753,6 +848,14 @@ def warm_kernels(study: Study) -> None:
         task_energy(study.robot_for({}), task, *(np.array([where[k]]) for k in ("d", "phi", "theta", "z")))
 
 
+def dask_setup(worker: Any) -> None:
+    """Dask's preload hook, run by each LocalCluster worker process as it starts: the worker
+    ignores Ctrl-C (SIGINT).  Ctrl-C reaches every process of the terminal's process group; the
+    client alone handles it and closes the cluster, which stops the workers (else each worker
+    logs its own traceback of the interrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @contextmanager
 def _scheduler(
     name: str, workers: int | None, threads: int | None = None
@@ -779,16 +882,23 @@ def _scheduler(
         # the workers load the kernels this process compiled (the same cache folder, even if a
         # source changed since); one thread each, and each block on one thread: one core per
         # worker.  (NUMBA_NUM_THREADS here would not count: a spawned worker re-imports the
-        # parent's main module, and with it numba, before the environment is applied.)
+        # parent's main module, and with it numba, before the environment is applied.)  The
+        # workers preload this module: its dask_setup makes them ignore Ctrl-C.  Their logs are
+        # silenced to CRITICAL: the run reports every block itself, and a busy worker closed on
+        # Ctrl-C may log its cut-off heartbeat as an ERROR with a traceback (a dask shutdown race).
         env = {"NUMBA_CACHE_DIR": str(cache_folder())}
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=40, env=env)  # fmt: skip
-    client = Client(cluster if cluster is not None else name, timeout="30s")
+                               dashboard_address=":0", silence_logs=logging.CRITICAL, env=env,
+                               preload=[__name__])  # fmt: skip
+    try:
+        client = Client(cluster if cluster is not None else name, timeout=CONNECT_TIMEOUT)
+    except OSError as exc:  # a timeout: nothing answers at the address
+        raise InputError(f"--scheduler {name}: no Dask scheduler reached ({exc})") from None
 
     def run(study: Study, todo: list[tuple[int, Region]]) -> Iterator:
-        # keys name the study file and the block: two studies on one cluster never share a task;
+        # keys name the study's definition and the block: two studies on one cluster never share a task;
         # submitted now (not at the first next()), in ``todo``'s order of priority
-        digest = hashlib.sha256(study.text.encode()).hexdigest()[:16]
+        digest = hashlib.sha256(json.dumps(definition(study)).encode()).hexdigest()[:16]
         for i, (k, region) in enumerate(todo):
             fut = client.submit(compute_block, study, region, threads or 1, key=f"study-{digest}-block-{k}", pure=False,
                                 priority=len(todo) - i)  # fmt: skip
@@ -887,4 +997,5 @@ def open_study(path: str | Path) -> xr.Dataset:
     path = Path(path)
     if not _is_study_store(path):
         raise InputError(f"{path}: not a taskenergy study store (made by `taskenergy study`)")
+    check_complete(path, [*(p.name for p in path.iterdir() if p.is_dir()), "E_min", "within_limits"])
     return xr.open_zarr(path, consolidated=False)
