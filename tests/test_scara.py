@@ -559,3 +559,25 @@ def test_motor_side_terms_are_not_scaled_by_gear_efficiency(make, space):
     through_gear = np.where(tau * res.qd >= 0, tau / (K * eta), tau * eta / K)
     tau_m = through_gear + np.array(P.I_m) * qdd_m + np.array(P.f_v) * qd_m + np.array(P.f_s) * np.sign(qd_m)
     np.testing.assert_allclose(res.current, tau_m / dv.K_t, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("law", ["trapezoidal", "poly3"])
+def test_joint_space_tool_rates_are_the_jacobian_of_the_joint_rates(scara, law):
+    """A joint-space move's tool velocity is J(q) qd and its acceleration J(q) qdd + Jd qd (Eq. 12
+    and its time derivative, Jd qd from J along qd), at every sample: 0 at rest, and the
+    trapezoidal law's jumps in acceleration kept at its duplicated phase nodes.  Until
+    2026-12-25 they were differences of the path along time, 0.02 m/s at rest and the jumps
+    smeared into ramps."""
+    task = SegmentTask(L=0.28, law=MotionLaw(kind=law, T=0.8), n_samples=61, space="joint")
+    tr = simulate(scara, task, d=0.5, phi=0.0, theta=0.5, z=Z_TASK)
+    J = scara.jacobian(tr.q)[:, :3]
+    eps = 1e-6
+    Jd = (scara.jacobian(tr.q + eps * tr.qd)[:, :3] - scara.jacobian(tr.q - eps * tr.qd)[:, :3]) / (2 * eps)
+    v = np.einsum("nij,nj->ni", J, tr.qd)
+    a = np.einsum("nij,nj->ni", J, tr.qdd) + np.einsum("nij,nj->ni", Jd, tr.qd)
+    assert np.abs(tr.pd - v).max() < 1e-7 * np.abs(v).max()
+    assert np.abs(tr.pdd - a).max() < 1e-6 * np.abs(a).max()
+    assert np.all(tr.pd[[0, -1]] == 0.0)
+    if law == "trapezoidal":  # a jump at t1 and t2: equal times, different accelerations
+        (twins,) = np.nonzero(np.diff(tr.t) == 0.0)
+        assert twins.size == 2 and np.all(np.abs(tr.pdd[twins] - tr.pdd[twins + 1]).max(axis=1) > 0.1)

@@ -434,14 +434,37 @@ def samples_for(
     return task.model_copy(update={"n_samples": int(refinement.n_samples[0])}), float(refinement.error_estimate[0])
 
 
+#: Time step [s per s of T] of :func:`tool_rates`' differences: the truncation error falls as its
+#: square, the forward kinematics' own error (Par4's Newton: ~1e-13 m) grows as 1 / its square.
+RATE_STEP = 1e-4
+
+
+def tool_rates(
+    robot: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's velocity pd = J(q) qd [m/s] and acceleration pdd = J(q) qdd + Jd(q, qd) qd
+    [m/s^2], each (n, 3), of the joint states q, qd, qdd (n, n_joints), from the robot's forward
+    kinematics p = f(q) alone (the chain rule; no Jacobian needed, so any robot).
+
+    Both are derivatives at tau' = 0 of f(q + tau' qd + tau'^2 / 2 qdd), the pose one instant
+    ``tau`` [s] either side: central differences, exact for a quadratic f and O(tau^2) else,
+    sample by sample.  So a sample at rest gives 0 exactly, and a trapezoidal law's jump in
+    acceleration stays a jump (its duplicated nodes carry each side's qdd), where differences
+    of the path along time round both off.
+    """
+    ahead, back = (q + sign * tau * qd + 0.5 * tau * tau * qdd for sign in (1.0, -1.0))
+    f = robot.forward_kinematics(np.stack((ahead, q, back)))
+    return (f[0] - f[2]) / (2.0 * tau), (f[0] - 2.0 * f[1] + f[2]) / (tau * tau)
+
+
 def simulate(
     robot: RobotModel, task: SegmentTask, *, d: float, phi: float, theta: float, z: float,
     rtol: float | None = None,
 ) -> TrajectoryResult:
     """Execute one placed task (Par4 paper, Figs. 6-7) and return its histories and energies.
 
-    For joint-space planning the end-effector velocity and acceleration are
-    finite differences of the path (the path itself is exact).  With ``rtol``
+    For joint-space planning the end-effector velocity and acceleration come from the joint
+    rates through the forward kinematics (:func:`tool_rates`).  With ``rtol``
     the sample count is the smallest that meets it (:mod:`taskenergy.sampling`);
     ``n_samples`` and ``error_estimate`` of the result say what was used.
     """
@@ -454,10 +477,8 @@ def simulate(
     if task.space == "operational":
         delta = res.B[0] - res.A[0]
         pd, pdd = sd[:, None] * delta, sdd[:, None] * delta
-    else:  # on the distinct times: the phase boundaries are duplicated nodes (MotionLaw.sample)
-        t_u, first, back = np.unique(t, return_index=True, return_inverse=True)
-        pd_u = np.gradient(p[first], t_u, axis=0)
-        pd, pdd = pd_u[back], np.gradient(pd_u, t_u, axis=0)[back]
+    else:
+        pd, pdd = tool_rates(robot, h["q"][0], h["qd"][0], h["qdd"][0], RATE_STEP * task.law.T)
     return TrajectoryResult(
         t=t, p=p, pd=pd, pdd=pdd, q=h["q"][0], qd=h["qd"][0], qdd=h["qdd"][0], tau=h["tau"][0],
         current=h["current"][0], power=h["power"][0],
