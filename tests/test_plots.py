@@ -360,6 +360,21 @@ def test_pareto_title_names_variant_without_a_single_T():
     assert title == "par4 (variant paper): Pareto front\ntrapezoidal law, joint space, L = 0.15 m"
 
 
+@pytest.mark.parametrize("free_accel", [1, 0])
+def test_pareto_shows_the_acceleration_fraction_only_where_optimised(free_accel):
+    """A front that did not optimise t1/T (--no-free-accel, or a poly law, which has none) has one
+    panel: an empty second axes stood beside a poly law's front, and a fixed 1/3 was drawn as the
+    "optimal" fraction, until 2026-12-25."""
+    T = np.array([0.1, 0.2])
+    ds = xr.Dataset({"energy": ("T", [3.0, 2.0]), "accel_fraction": ("T", [0.3, 0.35])}, coords={"T": T},
+                    attrs={"robot": "par4", "law": "trapezoidal", "free_accel": free_accel})  # fmt: skip
+    poly = ds.drop_vars("accel_fraction").assign_attrs(law="poly3", free_accel=0)
+    for front, panels in ((ds, 1 + free_accel), (poly, 1)):
+        axes = plot_pareto(front).axes
+        assert len(axes) == panels and axes[0].get_title() == "energy against execution time"
+        assert all(ax.lines for ax in axes)
+
+
 def test_provenance_text():
     text = provenance_text(PROVENANCE)
     assert text.startswith("taskenergy 0.x · robot=scara · variant=default · overrides={} · law=poly3")

@@ -366,4 +366,4 @@ def pareto_front(
     import xarray as xr
 
     return xr.Dataset(data, coords={"T": ("T", np.asarray(T_values, float), {"units": "s"})},
-                      attrs=map_attrs(robot, task) | {"free_accel": int(free_accel), "seed": seed})  # fmt: skip
+                      attrs=map_attrs(robot, task) | {"free_accel": int(free_accel and trapezoidal), "seed": seed})  # fmt: skip

@@ -527,13 +527,17 @@ def plot_optimum(robot: RobotModel, task: SegmentTask | CycleTask, result: Optim
 
 
 def plot_pareto(ds: xr.Dataset) -> Figure:
-    """Minimum energy against execution time, and the optimal acceleration fraction."""
-    fig = Figure(figsize=(9, 3.6), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2)
+    """Minimum energy against execution time, and beside it the optimal acceleration fraction
+    when the front optimised it (attribute ``free_accel``; a law without phases has none)."""
+    optimised = "accel_fraction" in ds and bool(ds.attrs.get("free_accel"))
+    fig = Figure(figsize=(9, 3.6) if optimised else (5, 3.6), layout="constrained")
+    axes = fig.subplots(1, 2 if optimised else 1, squeeze=False)[0]
+    ax1 = axes[0]
     ax1.plot(ds["T"], ds["energy"], "o-")
-    ax1.set(xlabel="T [s]", ylabel="minimum energy [J]", title="energy against cycle time")
+    ax1.set(xlabel="T [s]", ylabel="minimum energy [J]", title="energy against execution time")
     ax1.grid(alpha=0.3)
-    if "accel_fraction" in ds:
+    if optimised:
+        ax2 = axes[1]
         ax2.plot(ds["T"], ds["accel_fraction"], "s-", color="C1")
         ax2.axhline(1 / 3, color="k", lw=0.8, ls="--", label="t1 = T/3 (paper)")
         ax2.set(xlabel="T [s]", ylabel="optimal t1/T", ylim=(0, 0.55), title="optimal acceleration fraction")
