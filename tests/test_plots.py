@@ -20,6 +20,7 @@ from taskenergy.optimize import OptimumResult
 from taskenergy.plots import (
     NO_FEASIBLE,
     _footer,
+    _wrap_items,
     plot_inertia_ellipses,
     plot_map,
     plot_optimal_orientations,
@@ -403,11 +404,16 @@ def test_footer_lines_break_after_separators():
     fig = Figure(figsize=(4, 3), layout="constrained")
     fig.subplots()
     for k in range(12):  # breaks falling at every place of an item
-        text = provenance_text({"note": "x" * k, **PROVENANCE})
+        text = provenance_text({"note": "x" * k, **PROVENANCE, "direction": "P_A -> P_B"})
         with _footer(fig, text) as footer:
             lines = footer.get_text().split("\n")
         assert " ".join(lines) == text and len(lines) > 1  # all of it, in order
         assert not any(line.startswith("·") for line in lines)
+    items = text.split(" · ")  # no item split across lines (it split "P_A -> P_B", 2026-12-25)
+    for width in range(max(map(len, items)) + 2, 80):
+        lines = _wrap_items(text, width)
+        assert [item for line in lines for item in line.removesuffix(" ·").split(" · ")] == items
+        assert max(map(len, lines)) <= width
 
 
 @pytest.mark.parametrize("suffix", ["png", "svg", "pdf"])

@@ -424,6 +424,23 @@ def provenance_text(provenance: Mapping[str, object]) -> str:
     return " · ".join([f"taskenergy {version}"] + [f"{k}={v}" for k, v in values.items()])
 
 
+def _wrap_items(text: str, width: int) -> list[str]:
+    """Lines of at most ``width`` characters of the " · "-separated items of ``text``, broken only
+    between items (each line but the last ending on " ·"); an item longer than a line alone is
+    broken inside, as the only place it can be (a wrap by words split "P_A -> P_B" and
+    "robot_definition")."""
+    room = width - 2  # for the closing " ·"
+    lines: list[str] = []
+    for item in text.split(" · "):
+        if lines and len(lines[-1]) + 3 + len(item) <= room:
+            lines[-1] += " · " + item
+        else:
+            if lines:
+                lines[-1] += " ·"
+            lines += textwrap.wrap(item, room, break_on_hyphens=False) or [item]
+    return lines
+
+
 @contextmanager
 def _footer(fig: Figure, text: str) -> Iterator[Text]:
     """``text`` in small grey type under everything drawn on ``fig``, wrapped to its width.
@@ -439,10 +456,7 @@ def _footer(fig: Figure, text: str) -> Iterator[Text]:
     width, height = fig.get_size_inches()
     margin = 0.08  # [in]
     size = float(FOOTER_STYLE["fontsize"])
-    lines = textwrap.wrap(text, int((width - 2 * margin) * 72 / (0.62 * size)), break_on_hyphens=False)
-    for i in range(1, len(lines)):  # a line ends on a " ·" separator rather than opening with it
-        if lines[i].startswith("· "):
-            lines[i - 1], lines[i] = lines[i - 1] + " ·", lines[i][2:]
+    lines = _wrap_items(text, int((width - 2 * margin) * 72 / (0.62 * size)))
     top = (fig.get_tightbbox().y0 - margin) / height
     engine = fig.get_layout_engine()
     edge_legends = [leg for leg in fig.legends if leg.get_bbox_to_anchor() is fig.bbox]
