@@ -251,13 +251,18 @@ def test_plot_trajectory(robot, tmp_path):
     res = simulate(robot, TASK, d=0.325, phi=0.0, theta=np.pi / 3, z=-1.0)
     fig = plot_trajectory(res, robot, task=TASK)
     assert len(fig.axes) == 9
-    assert f"{res.energy:.3g} J" in fig.get_suptitle() and "par4 (variant default)" in fig.get_suptitle()
+    assert f"{res.energy:#.3g} J" in fig.get_suptitle() and "par4 (variant default)" in fig.get_suptitle()
     assert "trapezoidal law, operational space" in fig.get_suptitle()
     tau_ax = fig.axes[2]
     np.testing.assert_allclose(tau_ax.get_lines()[0].get_ydata(), res.tau[:, 0])
     assert [ln.get_label() for ln in tau_ax.get_lines()[:4]] == list(robot.joint_names)
     assert (fig.axes[1].get_ylabel(), tau_ax.get_ylabel()) == ("q [rad]", "τ [N m]")
     assert save_figure(fig, tmp_path / "traj.png").stat().st_size > 0
+    # the joints' legend beside the panels, not over a curve (it hid UR5 and Panda curves)
+    assert legend_texts(fig) == list(robot.joint_names)
+    assert [ax.get_legend() is not None for ax in fig.axes] == [True] + [False] * 8
+    legend_box = fig.legends[0].get_window_extent()
+    assert all(legend_box.x0 >= ax.get_window_extent().x1 for ax in fig.axes)
 
 
 def test_prismatic_joint_in_m_and_n(scara):

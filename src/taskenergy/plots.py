@@ -394,12 +394,14 @@ def plot_trajectory(
             _lines(a, result.t, values, ["x", "y"] if ee else names, ylabel,
                    XY_STYLES if ee else None)  # fmt: skip
         col[0].set_title(name)
-        col[0].legend(fontsize=8, ncols=1 if ee else 2)
         col[-1].set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=8)
+    # the joints' one legend, beside the panels: inside one it hid a UR5's or Panda's curves
+    fig.legend(handles=axes[0, 1].get_lines()[:n_j], title="joints", fontsize=8, loc="outside right upper")
     attrs = map_attrs(robot, task) if robot and task else robot_record(robot) if robot else {}
-    energies = (
-        f"$E$ = {result.energy:.3g} J (regeneration: {result.regeneration}):   "
-        f"$E_c$ = {result.E_c:.3g} J,  $E_e$ = {result.E_e:.3g} J,  $E_r$ = {result.E_r:.3g} J"
+    energies = (  # "#": trailing zeros kept, so that the four read alike (12.0 J beside 20.3 J)
+        f"$E$ = {result.energy:#.3g} J (regeneration: {result.regeneration}):   "
+        f"$E_c$ = {result.E_c:#.3g} J,  $E_e$ = {result.E_e:#.3g} J,  $E_r$ = {result.E_r:#.3g} J"
         + ("" if result.feasible else "  [infeasible]")
     )
     fig.suptitle(_task_title(attrs, energies) if attrs else energies)
