@@ -20,6 +20,7 @@ from taskenergy.optimize import OptimumResult
 from taskenergy.plots import (
     NO_FEASIBLE,
     _footer,
+    _label,
     _wrap_items,
     plot_inertia_ellipses,
     plot_map,
@@ -437,3 +438,9 @@ def test_save_figure_provenance_footer_and_metadata(case1, tmp_path, suffix):
         assert "variant=default" not in plain.read_text()
     else:  # PDF strings: UTF-16 with a byte-order mark
         assert b"/Subject (\xfe\xff" + text.encode("utf-16-be") + b")" in path.read_bytes()
+
+
+def test_a_power_in_a_unit_is_a_superscript():
+    """The TEI's colourbar read "TEI [kg^0.5]", caret and all, until 2026-12-25."""
+    assert _label("TEI", "kg^0.5") == "TEI [kg$^{0.5}$]" and _label("x", "m/s^2") == "x [m/s$^{2}$]"
+    assert _label("energy", "J") == "energy [J]" and _label("phi", None) == "φ"

@@ -10,6 +10,7 @@ add a provenance footer.
 from __future__ import annotations
 
 import json
+import re
 import string
 import textwrap
 from collections.abc import Iterator, Mapping, Sequence
@@ -50,9 +51,14 @@ MARKER_Z = 5
 
 
 def _label(name: str, units: str | None) -> str:
-    """Axis label ``symbol [units]`` of a variable."""
+    """Axis label ``symbol [units]`` of a variable; a power in the units as a superscript
+    ("kg^0.5" as kg to the 0.5, not with a caret)."""
     sym = SYMBOLS.get(name, name)
-    return f"{sym} [{units}]" if units else sym
+    return f"{sym} [{_POWER.sub(_SUPERSCRIPT, units)}]" if units else sym
+
+
+#: A power in a unit, e.g. the ^0.5 of kg^0.5, and its mathtext superscript (:func:`_label`).
+_POWER, _SUPERSCRIPT = re.compile(r"\^(-?[\d.]+)"), r"$^{\1}$"
 
 
 def _coord_label(da: xr.DataArray, name: str) -> str:
