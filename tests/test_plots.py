@@ -78,7 +78,8 @@ def map_axes(fig: Figure):
 
 
 def marker(ax, label: str):
-    (line,) = [ln for ln in ax.get_lines() if ln.get_label() == label]
+    """The marker ``label`` of ``ax`` (also when it is labelled as on the grid's edge)."""
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label().split(",")[0] == label]
     return line
 
 
@@ -346,7 +347,7 @@ def test_plot_optimum_legend_markers_and_held_values(robot):
     ax = fig.axes[0]
     assert ax.get_legend() is None  # the only legend is the figure's, below the axes
     texts = legend_texts(fig)
-    assert texts.count("min") == 1 and "optimum" in texts and "within 2 % (2)" in texts
+    assert sum(t.split(",")[0] == "min" for t in texts) == 1 and "optimum" in texts and "within 2 % (2)" in texts
     fig.draw_without_rendering()
     assert fig.legends[0].get_window_extent().y1 < ax.get_window_extent().y0
     star, cross = marker(ax, "optimum"), marker(ax, "min")
@@ -444,3 +445,13 @@ def test_a_power_in_a_unit_is_a_superscript():
     """The TEI's colourbar read "TEI [kg^0.5]", caret and all, until 2026-12-25."""
     assert _label("TEI", "kg^0.5") == "TEI [kg$^{0.5}$]" and _label("x", "m/s^2") == "x [m/s$^{2}$]"
     assert _label("energy", "J") == "energy [J]" and _label("phi", None) == "φ"
+
+
+@pytest.mark.parametrize("centre, label", [(0.25, "min"), (0.7, "min, on the grid's edge")])
+def test_an_extremum_on_the_grid_edge_says_so(centre, label):
+    """A minimum on the last d of its range is labelled so (the range, not the robot, may set it)."""
+    d, theta = np.linspace(0.0, 0.5, 11), np.linspace(0.0, 3.0, 7)
+    energy = (d[:, None] - centre) ** 2 + (theta[None, :] - 1.5) ** 2 + 1.0
+    ds = xr.Dataset({"energy": (("d", "theta"), energy, {"units": "J"})},
+                    coords={"d": ("d", d, {"units": "m"}), "theta": ("theta", theta, {"units": "rad"})})  # fmt: skip
+    assert legend_texts(plot_map(ds)) == [label]

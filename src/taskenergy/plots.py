@@ -148,13 +148,16 @@ def _mark(ax: Axes, da: xr.DataArray, x: str, y: str | None, which: str, **style
     """Mark the arg-min / arg-max of the map ``da`` with a point labelled ``which``.
 
     The point is at the (``x``, ``y``) coordinates of a 2-D map, at the
-    ``x`` coordinate and the value of a line (``y`` None).
+    ``x`` coordinate and the value of a line (``y`` None).  One on the first or last value of
+    an axis is labelled so: the grid's range, not the robot, may have set it.
     """
     if da.isnull().all():
         return
     at = getattr(da, f"arg{which}")(...)
-    ax.plot(da[x][at[x]].item(), (da[y][at[y]] if y else da.isel(at)).item(), ls="none", label=which,
-            zorder=MARKER_Z, clip_on=False, **style)  # fmt: skip
+    edge = any(int(at[d]) in (0, da.sizes[d] - 1) for d in (x, y) if d is not None)
+    ax.plot(da[x][at[x]].item(), (da[y][at[y]] if y else da.isel(at)).item(), ls="none",
+            label=f"{which}, on the grid's edge" if edge else which, zorder=MARKER_Z, clip_on=False,
+            **style)  # fmt: skip
 
 
 def _line(ax: Axes, da: xr.DataArray, x: str) -> None:
