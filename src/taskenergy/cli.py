@@ -31,7 +31,7 @@ from .cases import available_papers, cases_for, load_paper
 from .energy import BREAKDOWN_DOC
 from .errors import InputError
 from .files import check_output_dir, check_output_file
-from .motion import MIN_FRACTION, T_MAX, T_MIN, MotionLaw
+from .motion import MIN_FRACTION, T_MAX, T_MIN, MotionLaw, check_phases
 from .optimize import ACCEL_BOUNDS, MEASURES, OBJECTIVES, TIMING_VARIABLES, TOLERANCE
 from .parallel import set_threads
 from .provenance import comment_lines, flat, provenance, task_record
@@ -388,9 +388,7 @@ def _case_task(case: Any, samples: int | None, law: str | None, space: str | Non
                reverse: bool | None = None) -> SegmentTask:  # fmt: skip
     """The case's task with every option the user gave replaced (None: the case's)."""
     task = case.task(samples, law, space)
-    phases = [option for option, v in (("--accel", accel), ("--decel", decel)) if v is not None]
-    if phases and task.law.kind != "trapezoidal":
-        raise InputError(f"{phases[0]}: only the trapezoidal law has acceleration phases, not {task.law.kind!r}")
+    check_phases(task.law.kind, [option for option, v in (("--accel", accel), ("--decel", decel)) if v is not None])
     given = {k: v for k, v in (("T", time), ("accel_fraction", accel), ("decel_fraction", decel)) if v is not None}
     motion = MotionLaw(**(task.law.model_dump() | given))
     given = {k: v for k, v in (("L", length), ("reverse", reverse)) if v is not None}
@@ -840,15 +838,10 @@ def _case_problem(
     b = {k: (min(v), max(v)) for k, v in c.values.items() if isinstance(v, tuple)}
     f = {k: float(v) for k, v in c.values.items() if not isinstance(v, tuple)}
     free, held = _parse_bounds(bounds), _parse_fixed(fix)
-    both = [name for name in free if name in held]
-    if both:
-        raise InputError(f"--bounds and --fix: {both[0]} given to both; a variable is free or fixed")
-    b |= free
-    for name, value in held.items():
-        f[name] = value
-        b.pop(name, None)
-    for name in b:
-        f.pop(name, None)
+    # the user's override the case's (a bound frees a case's value, a fixed value holds a case's
+    # range); a variable the user gives both ways stays in both, for check_problem to refuse
+    b = {k: v for k, v in b.items() if k not in held} | free
+    f = {k: v for k, v in f.items() if k not in free} | held
     return c, b, f
 
 

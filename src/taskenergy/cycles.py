@@ -24,7 +24,7 @@ from pydantic import Field, field_validator, model_validator
 
 from .energy import EnergyArrays
 from .errors import InputError, ValidatedModel
-from .motion import MotionLaw
+from .motion import MotionLaw, check_phases
 from .pipeline import hold_energy, run_pipeline, run_segment
 from .robots.base import RobotModel
 from .tasks import SegmentTask
@@ -55,10 +55,8 @@ class Segment(ValidatedModel):
         if isinstance(law, dict):
             if "T" not in law:
                 raise ValueError("T: required, the move's time [s] (none is assumed)")
-            kind = law.get("kind", MotionLaw.model_fields["kind"].default)
-            phases = [k for k in ("accel_fraction", "decel_fraction") if k in law]
-            if phases and kind != "trapezoidal":
-                raise ValueError(f"{phases[0]}: only the trapezoidal law has acceleration phases, not {kind!r}")
+            check_phases(law.get("kind", MotionLaw.model_fields["kind"].default),
+                         [k for k in ("accel_fraction", "decel_fraction") if k in law])  # an InputError: a ValueError
         return law
 
 

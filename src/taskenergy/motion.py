@@ -42,6 +42,14 @@ MIN_FRACTION = 1e-6
 TIMING_FIELDS = ("T", "accel_fraction", "decel_fraction")
 
 
+def check_phases(kind: str, given: Sequence[str]) -> None:
+    """Raise ``InputError`` naming the first of ``given`` (the acceleration or deceleration
+    fractions a user gave, by the names they were given under) unless the law ``kind`` has
+    acceleration phases: only the trapezoidal law does, and a poly law would ignore them."""
+    if given and kind != "trapezoidal":
+        raise InputError(f"{given[0]}: only the trapezoidal law has acceleration phases, not {kind!r}")
+
+
 class MotionLaw(ValidatedModel):
     """A rest-to-rest time law.
 

@@ -19,7 +19,7 @@ import numpy as np
 from .energy import motor_sum
 from .errors import InputError
 from .indexes import trajectory_energy_index
-from .motion import MotionLaw
+from .motion import MotionLaw, check_phases
 from .provenance import map_attrs
 from .cycles import task_energy
 from .robots.base import RobotModel
@@ -205,8 +205,8 @@ def check_problem(
     missing = [k for k in PLACEMENT_VARIABLES if k not in bounds and k not in fixed]
     if missing:
         raise InputError(f"placement variables {missing} need a bound or a fixed value")
-    if isinstance(task, SegmentTask) and task.law.kind != "trapezoidal" and "accel_fraction" in {**bounds, **fixed}:
-        raise InputError(f"accel_fraction: only the trapezoidal law has acceleration phases, not {task.law.kind!r}")
+    if isinstance(task, SegmentTask):
+        check_phases(task.law.kind, ["accel_fraction"] if "accel_fraction" in {**bounds, **fixed} else [])
     if not isinstance(task, SegmentTask):
         if objective == "tei":
             raise InputError("objective = 'tei': the TEI is defined for single segments, not for cycles")

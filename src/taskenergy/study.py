@@ -48,7 +48,7 @@ from .cases import cases_for
 from .cycles import CycleTask, task_energy
 from .energy import EnergyArrays
 from .errors import InputError, ValidatedModel
-from .motion import T_MAX, T_MIN, MotionLaw
+from .motion import T_MAX, T_MIN, MotionLaw, check_phases
 from .optimize import check_bounds, check_fixed, optimize_placement
 from .provenance import map_attrs
 from .robots import RobotModel, get_robot
@@ -249,9 +249,7 @@ class Study:
         base = self.base_task
         law = base.law.model_dump() | {TASK_OPTIONS[k][1]: v for k, v in options.items()
                                        if k in ("T", "accel", "decel", "law")}  # fmt: skip
-        phases = [k for k in ("accel", "decel") if k in options]
-        if phases and law["kind"] != "trapezoidal":
-            raise InputError(f"{phases[0]}: only the trapezoidal law has acceleration phases, not {law['kind']!r}")
+        check_phases(law["kind"], [k for k in ("accel", "decel") if k in options])
         top = {TASK_OPTIONS[k][1]: v for k, v in options.items() if k in ("L", "space", "samples", "reverse")}
         return SegmentTask(**(base.model_dump() | top | {"law": MotionLaw(**law)}))
 
