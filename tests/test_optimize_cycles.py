@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from taskenergy.cycles import CycleTask, cycle_energy
@@ -32,6 +32,7 @@ def _energy_at(robot, task, opt):
     z=st.floats(-1.3, -0.6),
     seed=st.integers(0, 10_000),
 )
+@example(d_hi=0.4375, z=-0.609375, seed=1)  # 5 of 105 cells feasible: the search missed them (CI, 2026-12-25)
 def test_optimum_is_always_feasible(par4, d_hi, z, seed):
     """Whatever the bounds (part of them unreachable), the optimum is a feasible placement."""
     bounds = {"d": (0.0, d_hi), "theta": (0.0, np.pi)}

@@ -216,6 +216,22 @@ def check_problem(
                              "a cycle's segments and dwells keep their own times")  # fmt: skip
 
 
+#: Candidates of the grid that :func:`scan_bounds` lays over the bounds.
+SCAN_POINTS = 4096
+
+
+def scan_bounds(ev: Evaluator, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The best point (n_vars,) of a regular grid of about :data:`SCAN_POINTS` candidates over the
+    box lo..hi (each (n_vars,)), evaluated as one population by ``ev``: where the search found no
+    feasible candidate, a small feasible region (a task near the top of Par4's workspace: 5 of
+    105 cells of a map) that its random population missed, and the polish starts there.  With
+    none feasible either, the grid's first point, and the optimisation reports nothing found."""
+    k = max(2, int(SCAN_POINTS ** (1.0 / lo.size)))
+    grid = np.meshgrid(*(np.linspace(a, b, k) for a, b in zip(lo, hi)), indexing="ij")
+    X = np.stack([g.ravel() for g in grid])
+    return X[:, int(np.argmin(ev.penalised(X)))]
+
+
 def optimize_placement(
     robot: RobotModel,
     task: SegmentTask,
@@ -267,7 +283,7 @@ def optimize_placement(
         callback=generation, vectorized=True, updating="deferred", polish=False, tol=1e-6, init="latinhypercube",
         strategy="randtobest1bin",
     )  # fmt: skip
-    x0 = de.x
+    x0 = de.x if de.fun < PENALTY else scan_bounds(ev, lo, hi)  # the search found nothing feasible
     if objective == "tei":
         ev.objective = "energy"
     polish = minimize(
